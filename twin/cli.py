@@ -276,6 +276,51 @@ def _cmd_analyze_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_campaign_run(args: argparse.Namespace) -> int:
+    from twin.campaign import load_campaign, run_campaign
+
+    camp = load_campaign(args.file)
+    out = Path(args.out) if args.out else Path("runs") / f"campaign-{camp.name}"
+    n_failed = sum(bool(c.error) for c in camp.cases)
+    print(f"campaign   {camp.name}: {len(camp.cases)} cases of {camp.scenario} over "
+          f"{', '.join(camp.swept)}" + (f" ({n_failed} rejected by the scenario)" if n_failed
+                                          else ""))  # fmt: skip
+    if args.dry_run:
+        for c in camp.cases:
+            vals = ", ".join(f"{k}={v!r}" for k, v in c.params.items())
+            print(f"{c.case_id}  {vals}" + (f"  [error: {c.error}]" if c.error else ""))
+        return 0
+    r = run_campaign(camp, out, workers=args.workers, scheduler=args.scheduler,
+                     retry_failed=args.retry_failed, progress=sys.stderr)  # fmt: skip
+    print(
+        f"ran        {len(r.executed)} cases ({len(r.failed)} failed) on {r.workers} workers; "
+        f"skipped {len(r.skipped_completed)} completed and {len(r.skipped_failed)} failed"
+        + ("" if args.retry_failed or not r.skipped_failed else " (--retry-failed runs them)")
+    )
+    if r.executed and r.cases_s > 0:
+        print(f"time       {r.cases_s:.3g} s for the cases ({r.cases_per_minute:.0f} cases/min), "
+              f"{r.startup_s:.3g} s cluster start, {r.wall_s:.3g} s in all")  # fmt: skip
+    if r.stale_dirs:
+        print(
+            f"note       {len(r.stale_dirs)} case directories in {out / 'cases'} belong to no "
+            "case of this campaign file (other parameters): left there, not in the table"
+        )
+    for m in r.missing_metrics:
+        print(f"warning: metric {m!r} is in no completed case's summary.json", file=sys.stderr)
+    print(f"table      {r.table_path}\nreport     twin campaign report {out}")
+    if r.interrupted:
+        print("interrupted: run the same command again to resume", file=sys.stderr)
+        return 130
+    return 0
+
+
+def _cmd_campaign_report(args: argparse.Namespace) -> int:
+    from twin.campaign import report_campaign
+
+    print(report_campaign(args.dir, top=args.top).text)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="twin", description="Iron Bird digital twin")
     sub = ap.add_subparsers(dest="command", required=True)
@@ -338,6 +383,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--out", help="Bode PNG path")
     p.set_defaults(func=_cmd_analyze_sweep)
+    cp = sub.add_parser("campaign", help="parameter sweeps and Monte Carlo runs (Dask)")
+    csub = cp.add_subparsers(dest="campaign_command", required=True)
+    p = csub.add_parser("run", help="run (or resume) the cases of a campaign file")
+    p.add_argument("file", help="campaign TOML file (see campaigns/)")
+    p.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="existing dask.distributed scheduler, e.g. tcp://127.0.0.1:8786",
+    )
+    p.add_argument("--out", help="campaign directory (default runs/campaign-<name>)")
+    p.add_argument("--retry-failed", action="store_true", help="run the failed cases again")
+    p.add_argument("--dry-run", action="store_true", help="list the cases, run nothing")
+    p.set_defaults(func=_cmd_campaign_run)
+    p = csub.add_parser("report", help="metrics table, sensitivity plots, worst cases")
+    p.add_argument("dir", help="campaign directory")
+    p.add_argument("--top", type=int, default=5, help="worst cases listed per metric")
+    p.set_defaults(func=_cmd_campaign_report)
     p = sub.add_parser("plot", help="plot a results directory")
     p.add_argument("dir")
     p.add_argument("--out")

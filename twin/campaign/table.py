@@ -1,0 +1,187 @@
+"""The campaign table: one row per case with its parameters, status, error and metrics.
+
+The table is always rebuilt from the case directories (``case.json`` written when a case ends,
+``summary.json`` written by the run), so it can be made again at any time, also after an
+interrupted campaign, and a changed list of metrics needs no re-run.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+from twin.campaign.spec import CampaignError
+
+__all__ = [
+    "CASE_FILE",
+    "MANIFEST",
+    "TABLE",
+    "build_table",
+    "case_state",
+    "metric_value",
+    "read_manifest",
+    "read_table",
+    "write_json",
+    "write_table",
+]
+
+MANIFEST = "campaign.json"
+TABLE = "campaign.csv"
+CASE_FILE = "case.json"
+FAILED = ("diverged", "error")
+
+
+def write_json(path: Path, obj: Any) -> None:
+    """Write JSON atomically (temporary file in the same folder, then rename)."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(obj, indent=2, default=repr) + "\n")
+    tmp.replace(path)
+
+
+def _read_json(path: Path) -> dict[str, Any] | None:
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def read_manifest(out_dir: str | Path) -> dict[str, Any]:
+    """The manifest a campaign run writes into its directory (cases, parameters, metrics)."""
+    p = Path(out_dir) / MANIFEST
+    data = _read_json(p)
+    if data is None:
+        raise CampaignError(
+            f"{str(out_dir)!r} is not a campaign directory (no readable {MANIFEST})"
+        )
+    return data
+
+
+def case_state(case_dir: Path, param_hash: str) -> tuple[str, dict[str, Any] | None]:
+    """How a case stands on disk: 'completed', 'diverged', 'error' or 'pending', and its
+    record.
+
+    A case counts as completed only if its ``case.json`` carries this campaign's hash of the
+    case parameters and its ``summary.json`` says the run completed; anything else (no record,
+    another hash, a summary cut short by a killed run) is pending and runs again.
+    """
+    rec = _read_json(case_dir / CASE_FILE)
+    if rec is None or rec.get("param_hash") != param_hash:
+        return "pending", None
+    status = rec.get("status")
+    if status == "completed":
+        summ = _read_json(case_dir / "summary.json")
+        if summ is None or summ.get("status") != "completed":
+            return "pending", None
+        return "completed", rec
+    if status in FAILED:
+        return status, rec
+    return "pending", None
+
+
+def metric_value(summary: dict[str, Any], path: str) -> Any:
+    """The value at a dotted path of a summary (``metrics.steps.0.rise_time_s``: list items
+    by index); ``None`` where the path does not exist. Non-finite numbers, which summaries
+    store as text, come back as floats."""
+    node: Any = summary
+    for part in path.split("."):
+        if isinstance(node, dict) and part in node:
+            node = node[part]
+        elif (
+            isinstance(node, list)
+            and part.lstrip("-").isdigit()
+            and -len(node) <= int(part) < len(node)
+        ):
+            node = node[int(part)]
+        else:
+            return None
+    if isinstance(node, str) and node in ("nan", "inf", "-inf"):
+        return float(node)
+    return node
+
+
+def build_table(manifest: dict[str, Any], out_dir: str | Path) -> list[dict[str, Any]]:
+    """Rows of the campaign table, in case order, from the case directories."""
+    out = Path(out_dir)
+    rows = []
+    for case in manifest["cases"]:
+        cdir = out / "cases" / case["case_id"]
+        status, rec = case_state(cdir, case["param_hash"])
+        row: dict[str, Any] = {
+            "case_id": case["case_id"],
+            "index": case["index"],
+            "status": status,
+            "error": (rec or {}).get("error", ""),
+        }
+        row.update({k: case["params"].get(k) for k in manifest["parameters"]})
+        summ = _read_json(cdir / "summary.json") if status in ("completed", "diverged") else None
+        for m in manifest["metrics"]:
+            row[m] = metric_value(summ, m) if summ is not None else None
+        row["wall_time_s"] = (rec or {}).get("wall_time_s")
+        rows.append(row)
+    return rows
+
+
+def _cell(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return repr(v)  # shortest text that reads back to the same float
+    if isinstance(v, list | dict):
+        return json.dumps(v)
+    return str(v)
+
+
+def write_table(rows: list[dict[str, Any]], path: str | Path) -> Path:
+    """Write the rows as CSV (floats at full precision, empty cells for missing values)."""
+    path = Path(path)
+    if not rows:
+        raise CampaignError("campaign table: no cases")
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with open(tmp, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(list(rows[0]))
+        for r in rows:
+            w.writerow([_cell(v) for v in r.values()])
+    tmp.replace(path)
+    return path
+
+
+def _parse(text: str) -> Any:
+    if text == "":
+        return None
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return float(text)
+    except ValueError:
+        pass
+    if text[:1] in "[{":
+        try:
+            return json.loads(text)
+        except ValueError:
+            pass
+    return text
+
+
+def read_table(path: str | Path) -> list[dict[str, Any]]:
+    """Read a campaign CSV back: numbers as numbers, empty cells as ``None``."""
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    out = []
+    for r in rows:
+        d = {k: _parse(v) for k, v in r.items()}
+        for k in ("case_id", "status", "error"):
+            d[k] = r[k]
+        out.append(d)
+    return out
+
+
+def is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
