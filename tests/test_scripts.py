@@ -8,7 +8,11 @@ from pathlib import Path
 import pytest
 
 SCRIPTS = sorted((Path(__file__).resolve().parents[1] / "scripts").glob("*.py"))
-ARGS = {"bench.py": ["--seconds", "0.2"], "memory_soak.py": ["--duration", "4"]}
+ARGS = {
+    "bench.py": ["--seconds", "0.2"],
+    "memory_soak.py": ["--duration", "4"],
+    "campaign_bench.py": ["--cases", "4", "--duration-s", "0.05"],
+}
 
 
 @pytest.mark.parametrize("script", SCRIPTS, ids=[s.name for s in SCRIPTS])

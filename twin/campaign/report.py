@@ -14,7 +14,14 @@ import matplotlib.pyplot as plt
 import numpy as np
 from scipy.stats import rankdata
 
-from twin.campaign.table import TABLE, build_table, is_number, read_manifest, write_table
+from twin.campaign.table import (
+    TABLE,
+    build_table,
+    is_failed,
+    is_number,
+    read_manifest,
+    write_table,
+)
 
 __all__ = ["CampaignReport", "rank_correlation", "report_campaign"]
 
@@ -47,7 +54,9 @@ def _labels(keys: list[str]) -> dict[str, str]:
     out = {}
     for k in keys:
         parts = k.split(".")
-        for n in range(1, len(parts) + 1):
+        # a bare name ("mach", "ohl") says little alone: then one more part
+        first = 1 if "_" in parts[-1] or len(parts) == 1 else 2
+        for n in range(first, len(parts) + 1):
             lab = ".".join(parts[-n:])
             if sum(1 for j in keys if j.split(".")[-n:] == parts[-n:]) == 1:
                 break
@@ -91,7 +100,7 @@ def _plot(
     title: str,
 ) -> Path:
     ok = [r for r in rows if r["status"] == "completed" and is_number(r[metric])]
-    bad = [r for r in rows if r["status"] in ("diverged", "error")]
+    bad = [r for r in rows if is_failed(r["status"])]
     n = len(swept)
     ncol = min(n, 3)
     nrow = -(-n // ncol)
@@ -144,10 +153,9 @@ def report_campaign(out_dir: str | Path, *, top: int = 5) -> CampaignReport:
     swept, params, metrics = man["swept"], man["parameters"], man["metrics"]
     units = man.get("units", {})
     smaller = set(man.get("smaller_is_worse", []))
-    counts = {
-        s: sum(r["status"] == s for r in rows)
-        for s in ("completed", "diverged", "error", "pending")
-    }
+    statuses = ["completed", "diverged", "error", "pending"]
+    statuses += sorted({r["status"] for r in rows} - set(statuses))  # e.g. a run's own ending
+    counts = {s: sum(r["status"] == s for r in rows) for s in statuses}
     ok = [r for r in rows if r["status"] == "completed"]
     lines = [
         f"campaign {man['name']}: {man.get('description', '')}".rstrip(": "),
@@ -162,8 +170,8 @@ def report_campaign(out_dir: str | Path, *, top: int = 5) -> CampaignReport:
             what = f"grid [{vals}]{_unit(units, key)}"
         else:
             what = man["montecarlo"][key]
-            src = man.get("montecarlo_sources", {}).get(key)
-            what += f" ({src})" if src else ""
+        src = man.get("sources", {}).get(key)
+        what += f" ({src})" if src else ""
         lines.append(f"  {key}: {what}")
     for dst, src in man.get("links", {}).items():
         lines.append(f"  {dst}: = {src}")
@@ -190,14 +198,17 @@ def report_campaign(out_dir: str | Path, *, top: int = 5) -> CampaignReport:
                 pairs = [(r[k], r[m]) for r in ok if is_number(r[k]) and is_number(r[m])]
                 c = rank_correlation(*np.array(pairs).T) if len(pairs) >= 3 else float("nan")
                 cors.append(c)
-            vals = [f"{c:>+{n}.2f}" for c, n in zip(cors, pw, strict=True)]
+            vals = [
+                f"{c:>+{n}.2f}" if np.isfinite(c) else f"{'-':>{n}}"
+                for c, n in zip(cors, pw, strict=True)
+            ]
             lines.append(f"  {m:<{w}} " + " ".join(vals))
     cols = [*params, *metrics]
     labels = _labels(cols)
     if len(rows) <= FULL_TABLE_MAX_ROWS:
         lines += ["", "cases:"] + ["  " + s for s in _table(rows, cols, labels)]
     lines += ["", "worst cases:"]
-    failed = [r for r in rows if r["status"] in ("diverged", "error")]
+    failed = [r for r in rows if is_failed(r["status"])]
     for r in failed[:20]:
         lines.append(f"  {r['case_id']} {r['status']}: {r['error']}")
     if len(failed) > 20:

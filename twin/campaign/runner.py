@@ -27,11 +27,11 @@ from typing import Any, TextIO
 from twin.campaign.spec import Campaign, CampaignError, Case
 from twin.campaign.table import (
     CASE_FILE,
-    FAILED,
     MANIFEST,
     TABLE,
     build_table,
     case_state,
+    is_failed,
     write_json,
     write_table,
 )
@@ -80,8 +80,9 @@ def run_case(task: dict[str, Any]) -> dict[str, Any]:
             # Ctrl-C reaches the workers too: no record, so the case runs again on resume
             return _record(task, "interrupted", summary.get("message", ""), 0.0)
         if summary["status"] != "completed":
-            status = "diverged" if summary["status"] == "diverged" else "error"
-            error = summary.get("message", "") or summary["status"]
+            # how the run ended (diverged, ...) is the case's failed status
+            status = str(summary["status"]) or "error"
+            error = summary.get("message", "") or status
     except TwinError as e:
         status, error = "error", f"{type(e).__name__}: {e}"
     except Exception as e:  # a failing case must never stop the campaign
@@ -196,7 +197,7 @@ def write_manifest(campaign: Campaign, out: Path) -> dict[str, Any]:
         "fixed": campaign.fixed,
         "grid": campaign.grid,
         "montecarlo": {k: d.describe() for k, d in campaign.montecarlo.items()},
-        "montecarlo_sources": {k: d.source for k, d in campaign.montecarlo.items()},
+        "sources": campaign.sources,
         "links": campaign.links,
         "swept": campaign.swept,
         "parameters": campaign.parameters,
@@ -290,7 +291,7 @@ def run_campaign(
     scheduler : str, optional
         Address of a running ``dask.distributed`` scheduler (``tcp://host:port``).
     retry_failed : bool
-        Run again the cases recorded as failed (diverged or error).
+        Run again the cases recorded as failed (error, diverged, ...).
     progress : text stream, optional
         Where the progress line goes (``sys.stderr`` in the CLI).
 
@@ -321,7 +322,7 @@ def run_campaign(
         if status == "completed":
             run.skipped_completed.append(case.case_id)
             done += 1
-        elif status in FAILED and not retry_failed:
+        elif is_failed(status) and not retry_failed:
             run.skipped_failed.append(case.case_id)
             failed += 1
         else:
@@ -329,6 +330,8 @@ def run_campaign(
     bar = Progress(run.total, done, failed, len(todo), progress)
 
     def finish(rec: dict[str, Any]) -> None:
+        if rec["status"] == "interrupted":
+            return  # not recorded: pending, runs again on resume
         run.executed.append(rec["case_id"])
         if rec["status"] != "completed":
             run.failed.append(rec["case_id"])

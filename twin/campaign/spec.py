@@ -181,6 +181,7 @@ class Campaign:
     source: str = ""
     text: str = field(default="", repr=False)
     units: dict[str, str] = field(default_factory=dict, repr=False)
+    sources: dict[str, str] = field(default_factory=dict, repr=False)
 
     @property
     def swept(self) -> list[str]:
@@ -466,10 +467,14 @@ def load_campaign(path: str | Path) -> Campaign:
             units[key] = _check_key(key, known, f"[{tbl}]", base.name)
 
     grid: dict[str, list[Any]] = {}
+    sources: dict[str, str] = {}
     for key, spec in grid_raw.items():
         where = f"[grid] {key!r}"
         values = spec
         if isinstance(spec, dict):
+            sources[key] = spec.get("source", "")
+            if not isinstance(sources[key], str):
+                raise CampaignError(f"{where}.source = {sources[key]!r}: must be a string")
             extra = set(spec) - {"values", "source"}
             if extra:
                 raise CampaignError(
@@ -538,6 +543,7 @@ def load_campaign(path: str | Path) -> Campaign:
         source=str(path),
         text=text,
         units=units,
+        sources={**sources, **{k: d.source for k, d in mc.items()}},
     )
 
 

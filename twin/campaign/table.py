@@ -19,9 +19,12 @@ from twin.campaign.spec import CampaignError
 __all__ = [
     "CASE_FILE",
     "MANIFEST",
+    "NOT_FAILED",
     "TABLE",
     "build_table",
     "case_state",
+    "is_failed",
+    "is_number",
     "metric_value",
     "read_manifest",
     "read_table",
@@ -32,7 +35,14 @@ __all__ = [
 MANIFEST = "campaign.json"
 TABLE = "campaign.csv"
 CASE_FILE = "case.json"
-FAILED = ("diverged", "error")
+#: Statuses of a case that are not failures: every other recorded status is a failed case
+#: (``error``, or the run's own ending such as ``diverged``).
+NOT_FAILED = ("completed", "pending", "interrupted")
+
+
+def is_failed(status: str) -> bool:
+    """A recorded case status that counts as failed (``error``, ``diverged``, ...)."""
+    return bool(status) and status not in NOT_FAILED
 
 
 def write_json(path: Path, obj: Any) -> None:
@@ -62,8 +72,8 @@ def read_manifest(out_dir: str | Path) -> dict[str, Any]:
 
 
 def case_state(case_dir: Path, param_hash: str) -> tuple[str, dict[str, Any] | None]:
-    """How a case stands on disk: 'completed', 'diverged', 'error' or 'pending', and its
-    record.
+    """How a case stands on disk: 'completed', 'pending' or a failed status ('error', or how
+    the run ended: 'diverged', ...), and its record.
 
     A case counts as completed only if its ``case.json`` carries this campaign's hash of the
     case parameters and its ``summary.json`` says the run completed; anything else (no record,
@@ -78,7 +88,7 @@ def case_state(case_dir: Path, param_hash: str) -> tuple[str, dict[str, Any] | N
         if summ is None or summ.get("status") != "completed":
             return "pending", None
         return "completed", rec
-    if status in FAILED:
+    if isinstance(status, str) and is_failed(status):
         return status, rec
     return "pending", None
 
@@ -118,7 +128,8 @@ def build_table(manifest: dict[str, Any], out_dir: str | Path) -> list[dict[str,
             "error": (rec or {}).get("error", ""),
         }
         row.update({k: case["params"].get(k) for k in manifest["parameters"]})
-        summ = _read_json(cdir / "summary.json") if status in ("completed", "diverged") else None
+        # a diverged run has a summary too (its metrics are empty, its sim_time_s is not)
+        summ = _read_json(cdir / "summary.json") if status != "pending" else None
         for m in manifest["metrics"]:
             row[m] = metric_value(summ, m) if summ is not None else None
         row["wall_time_s"] = (rec or {}).get("wall_time_s")
