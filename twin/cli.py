@@ -77,6 +77,24 @@ def format_summary(summary: dict) -> str:
     for k, v in met.items():
         if k not in ("steps", "stations", "flight", "clipped_command_frames"):
             lines.append(f"{k:<22} {_fmt(v)}")
+    safety = summary.get("safety")
+    if safety:
+        peaks = ", ".join(f"{st} {f / 1e3:.3g} kN" for st, f in safety["peak_dut_force_n"].items())
+        lim = safety["dut_force_limit_n"]
+        flag = "EXCEEDED" if safety["limit_exceeded"] else "below"
+        lines.append(f"\npeak DUT force: {peaks} ({flag} the {lim / 1e3:.3g} kN limit)")
+    for e in summary.get("trips", []):
+        if e["event"] == "trip":
+            sensor = f" ({e['sensor']})" if e["sensor"] else ""
+            lines.append(
+                f"trip       t = {e['time_s']:.6g} s  {e['station']}: {e['cause']}{sensor}, "
+                f"value {_fmt(e['value'])} vs limit {_fmt(e['limit'])}, DUT force "
+                f"{e['dut_force_n'] / 1e3:.3g} kN"
+            )
+        elif e["event"] == "reset":
+            lines.append(f"reset      t = {e['time_s']:.6g} s  {e['station']}: re-armed")
+        else:
+            lines.append(f"trip log   {e['cause']}")
     return "\n".join(lines)
 
 
@@ -119,6 +137,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if outcome.summary["status"] == "diverged":
         print(f"error: {outcome.summary['message']}", file=sys.stderr)
         return 3
+    if outcome.summary["status"] == "tripped":
+        print(f"tripped: {outcome.summary['message']}", file=sys.stderr)
+        return 4
     return 0 if outcome.summary["status"] == "completed" else 130
 
 

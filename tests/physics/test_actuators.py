@@ -47,6 +47,9 @@ def _stall_load(name, st, tmp_path, ramp_n):
         "dut.command.position_m": [0.0, 0.0],
         "run.duration_s": 2.1,
         "run.log_rate_hz": 1000.0,
+        # a back-drive test overloads the DUT on purpose: supervisor and force limiter off
+        "safety.enabled": False,
+        "hydraulics.cylinder.cross_port_relief_pa": 0.0,
     }
     res, _ = _run(name, over, tmp_path)
     x = res[f"{st}.dut_x"]

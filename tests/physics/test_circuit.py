@@ -70,8 +70,9 @@ def test_cavitation_floor_and_released_gas_volume():
 def test_bypass_de_energised_vents_chambers_and_damps_motion():
     """De-energised by-pass: the valve is cut off and each chamber goes to return through the
     by-pass orifice; with the piston moving at v the chamber being compressed settles where
-    K_b g(p - p_T) = A v (SPEC 2.1 safety function, [AL] 3.3)."""
-    bp = BypassValveParams()
+    K_b g(p - p_T) = A v (SPEC 2.1 safety function, [AL] 3.3). Instantaneous switching here;
+    the switching itself is tested below."""
+    bp = BypassValveParams(switching_time_s=0.0)
     p = CircuitParams(bypass=bp)
     n = 2000
     x, v = _ramp(n, -0.01)

@@ -10,8 +10,24 @@ import pytest
 import twin
 
 
-def test_option_a_load_cell_feedback_is_reported_unstable(tmp_path):
+def test_option_a_load_cell_feedback_trips_the_rig_supervisor(tmp_path):
+    """On the rig the unstable loop never reaches the instability monitor: the supervisor
+    takes the load off first (the spool cannot follow the oscillating command)."""
     out = twin.run("ema-option-a-loadcell", out_dir=tmp_path)
+    s = out.summary
+    assert s["status"] == "tripped", s["message"]
+    first = s["trips"][0]
+    assert first["cause"] in ("valve_monitor", "force_error", "force_limit")
+    res = out.results
+    assert (
+        np.max(np.abs(res["ema.dut_load"]))
+        < s["scenario_parameters"]["safety"]["dut_force_limit_n"]
+    )
+
+
+def test_option_a_load_cell_feedback_is_reported_unstable(tmp_path):
+    # the supervisor off, to see the loop itself
+    out = twin.run("ema-option-a-loadcell", {"safety.enabled": False}, out_dir=tmp_path)
     s = out.summary
     assert s["status"] == "diverged"
     msg = s["message"]

@@ -160,7 +160,7 @@ def test_extreme_values_in_every_field_validate_or_run(tmp_path, name):
             except Exception as e:  # the point of the test
                 pytest.fail(f"{'.'.join(path)} = {value!r}: {type(e).__name__}: {e}")
             statuses[out.summary["status"]] = statuses.get(out.summary["status"], 0) + 1
-            assert out.summary["status"] in ("completed", "diverged"), out.summary
+            assert out.summary["status"] in ("completed", "diverged", "tripped"), out.summary
             if out.summary["status"] == "diverged":
                 assert out.summary["message"]
     assert statuses.get("completed", 0) > 0

@@ -29,7 +29,7 @@ from twin.flight.hinge_moments import hinge_moment, load_reference
 from twin.mjcf import load_model
 from twin.rig.kernel import N_CH
 from twin.rig.simulation import Simulation
-from twin.rig.station import build_station, stack_stations
+from twin.rig.station import build_station, stack_stations, station_events
 
 __all__ = ["RIG_STATIONS", "MissionSimulation"]
 
@@ -86,6 +86,7 @@ def mission_station_scenarios(sc: Any) -> list[tuple[str, Any]]:
             },
             "sensors": base["sensors"],
             "ekf": base["ekf"],
+            "safety": base["safety"],
             "dut": {"ema": base["dut"]["ema"]},
         }
         if part == "sha_station":
@@ -119,7 +120,10 @@ def build_rig(sim: Any) -> None:
         rows.append(r)
     sim.layouts = layouts
     sim.station_names = tuple(lay.name for lay in layouts)
-    sim.pk = stack_stations(rows)
+    sim.pk = stack_stations(
+        rows,
+        station_events(sc, sim.station_names, [ssc.hydraulics for _, ssc in sim.station_scenarios]),
+    )
     # DUT arms (surface deflection = DUT position / arm, small angles)
     sim.dut_arm = np.array([_dut_arm(m, sim.data, p + "_") for p, *_ in RIG_STATIONS])
     sim.aircraft = JSBSimAircraft(fl.altitude_m, fl.mach, fl.rate_hz)

@@ -84,20 +84,35 @@ H_ACCV, H_ACCP, H_LINEV, H_SPREL, H_SGREL = 33, 34, 35, 36, 37
 H_KBP, H_DT, H_EVERY = 38, 39, 55
 H_XMODEL, H_VCA, H_VCB, H_RH, H_LH, H_RIP, H_NPIST = 56, 57, 58, 59, 60, 61, 62
 H_PHI, H_G0, H_G1 = 40, 49, 52
-N_H = 63
+H_BPT, H_PCP, H_GCP = 63, 64, 65
+N_H = 66
 
 # ---- packed state layout ---------------------------------------------------------------------
 S_PA, S_PB, S_PS, S_X, S_XD, S_Y, S_UH = 0, 1, 2, 3, 4, 5, 6
 S_PUMP_I, S_PUMP_N, S_VCAV_A, S_VCAV_B, S_BYPASS = 7, 8, 9, 10, 11
 S_PCA, S_PCB, S_QHA, S_QHB, S_PUMP_ANG = 12, 13, 14, 15, 16
-N_S = 17
+# by-pass opening (0 = closed: servo valve connected; 1 = open: chambers to return) and the
+# injected faults (:mod:`twin.rig.faults`): spool mode and hard-over command, external leak
+# coefficients of the chambers, supply lost and its decay time
+S_BPO, S_SPOOL_FAULT, S_SPOOL_HO, S_LEAK_A, S_LEAK_B, S_SUPPLY_LOST, S_SUPPLY_TAU = (
+    17,
+    18,
+    19,
+    20,
+    21,
+    22,
+    23,
+)
+N_S = 24
+SPOOL_OK, SPOOL_STUCK, SPOOL_HARDOVER = 0, 1, 2
 
 # ---- diagnostics written by every step -------------------------------------------------------
 D_QA, D_QB, D_QS, D_QT, D_LOSS_VALVE, D_QINT = 0, 1, 2, 3, 4, 5
 D_QRELA, D_QRELB, D_QBPA, D_QBPB, D_LOSS_OTHER, D_QPUMP, D_QSREL = 6, 7, 8, 9, 10, 11, 12
 D_VA, D_VB, D_FHYD, D_FSTRIB, D_UDEL = 13, 14, 15, 16, 17
 D_QHA, D_QHB, D_LOSS_HOSE = 18, 19, 20
-N_D = 21
+D_QEXTA, D_QEXTB, D_QCP = 21, 22, 23
+N_D = 24
 
 # unknowns of the implicit pressure step: chambers, supply, containers, hose flows
 Y_PA, Y_PB, Y_PS, Y_PCA, Y_PCB, Y_QHA, Y_QHB = 0, 1, 2, 3, 4, 5, 6
@@ -205,6 +220,8 @@ def pack_circuit(p: CircuitParams, dt_s: float, control_dt_s: float | None = Non
     )
     h[H_SPREL], h[H_SGREL] = s.relief_pressure_pa, s.relief_conductance_m3_s_pa
     h[H_KBP] = bypass_coefficient(p.bypass, v.laminar_transition_pressure_pa)
+    h[H_BPT] = p.bypass.switching_time_s
+    h[H_PCP], h[H_GCP] = c.cross_port_relief_pa, c.cross_port_relief_conductance_m3_s_pa
     h[H_DT] = dt_s
     phi, g0, g1 = spool_discretisation(v, dt_s)
     h[H_PHI : H_PHI + 9] = phi.ravel()
@@ -224,6 +241,7 @@ def initial_state(p: CircuitParams, load_pressure_pa: float = 0.0) -> np.ndarray
     s[S_PCA] = s[S_PA]
     s[S_PCB] = s[S_PB]
     s[S_BYPASS] = 1.0 if p.bypass.energised else 0.0
+    s[S_BPO] = 1.0 - s[S_BYPASS]
     return s
 
 
@@ -257,9 +275,14 @@ def _flows(h, s, xs, y, x, v, lf, f, jac, d) -> None:
     va, vb = chamber_volumes(x, h[H_AA], h[H_AB], h[H_STROKE], h[H_VA0], h[H_VB0])
     ba = effective_bulk_modulus(pa, h[H_BETA], h[H_AIR], h[H_NPOLY], h[H_PATM])
     bb = effective_bulk_modulus(pb, h[H_BETA], h[H_AIR], h[H_NPOLY], h[H_PATM])
-    energised = s[S_BYPASS] > 0.5
-    if energised:
+    # by-pass opening b: the servo valve's ports are connected through 1 - b, the chambers to
+    # return through b (b = 0 energised, 1 de-energised; in between while it switches)
+    bpo = s[S_BPO]
+    if bpo < 1.0:
         land_flows(xs, ps, pa, pb, pt, h[H_K], h[H_UL], h[H_A0], h[H_DPL], lf)
+        if bpo > 0.0:
+            for i in range(12):
+                lf[i] *= 1.0 - bpo
     else:
         for i in range(12):
             lf[i] = 0.0
@@ -267,6 +290,16 @@ def _flows(h, s, xs, y, x, v, lf, f, jac, d) -> None:
     qb = lf[2] - lf[3]
     cint = h[H_CINT]
     qint = cint * (pa - pb)
+    # cross-port relief (force limiter): A -> B above +p_cp, B -> A below -p_cp
+    qcp = 0.0
+    if h[H_PCP] > 0.0:
+        if pa - pb > h[H_PCP]:
+            qcp = h[H_GCP] * (pa - pb - h[H_PCP])
+            cint = cint + h[H_GCP]
+        elif pb - pa > h[H_PCP]:
+            qcp = h[H_GCP] * (pa - pb + h[H_PCP])
+            cint = cint + h[H_GCP]
+    qint += qcp
     qra = h[H_GREL] * (pa - h[H_PREL]) if pa > h[H_PREL] else 0.0
     dra = h[H_GREL] if pa > h[H_PREL] else 0.0
     qrb = h[H_GREL] * (pb - h[H_PREL]) if pb > h[H_PREL] else 0.0
@@ -275,20 +308,33 @@ def _flows(h, s, xs, y, x, v, lf, f, jac, d) -> None:
     dbpa = 0.0
     qbpb = 0.0
     dbpb = 0.0
-    if not energised:
+    if bpo > 0.0:
+        kb = h[H_KBP] * bpo
         g, dg = orifice_shape(pa - pt, h[H_DPL])
-        qbpa, dbpa = h[H_KBP] * g, h[H_KBP] * dg
+        qbpa, dbpa = kb * g, kb * dg
         g, dg = orifice_shape(pb - pt, h[H_DPL])
-        qbpb, dbpb = h[H_KBP] * g, h[H_KBP] * dg
+        qbpb, dbpb = kb * g, kb * dg
+    # external leak (hose burst, leaking fitting) of each chamber to atmosphere
+    qxa = 0.0
+    dxa = 0.0
+    qxb = 0.0
+    dxb = 0.0
+    patm = h[H_PATM]
+    if s[S_LEAK_A] > 0.0:
+        g, dg = orifice_shape(pa - patm, h[H_DPL])
+        qxa, dxa = s[S_LEAK_A] * g, s[S_LEAK_A] * dg
+    if s[S_LEAK_B] > 0.0:
+        g, dg = orifice_shape(pb - patm, h[H_DPL])
+        qxb, dxb = s[S_LEAK_B] * g, s[S_LEAK_B] * dg
     ca = ba / va
     cb = bb / vb
-    f[Y_PA] = ca * (qa - h[H_AA] * v - qint - qra - qbpa)
-    f[Y_PB] = cb * (qb + h[H_AB] * v + qint - qrb - qbpb)
-    jac[Y_PA, Y_PA] = ca * (-lf[4] - lf[5] - cint - dra - dbpa)
+    f[Y_PA] = ca * (qa - h[H_AA] * v - qint - qra - qbpa - qxa)
+    f[Y_PB] = cb * (qb + h[H_AB] * v + qint - qrb - qbpb - qxb)
+    jac[Y_PA, Y_PA] = ca * (-lf[4] - lf[5] - cint - dra - dbpa - dxa)
     jac[Y_PA, Y_PB] = ca * cint
     jac[Y_PA, Y_PS] = ca * lf[4]
     jac[Y_PB, Y_PA] = cb * cint
-    jac[Y_PB, Y_PB] = cb * (-lf[6] - lf[7] - cint - drb - dbpb)
+    jac[Y_PB, Y_PB] = cb * (-lf[6] - lf[7] - cint - drb - dbpb - dxb)
     jac[Y_PB, Y_PS] = cb * lf[6]
     # extra volumes in containers joined to the chambers through a resistance (and inertance)
     qha = 0.0
@@ -351,13 +397,19 @@ def _flows(h, s, xs, y, x, v, lf, f, jac, d) -> None:
     d[D_QS] = lf[9]
     d[D_QT] = lf[10]
     d[D_LOSS_VALVE] = lf[8]
-    d[D_QINT] = qint
+    d[D_QINT] = qint - qcp
+    d[D_QCP] = qcp
     d[D_QRELA] = qra
     d[D_QRELB] = qrb
     d[D_QBPA] = qbpa
     d[D_QBPB] = qbpb
     d[D_LOSS_OTHER] = (
-        qint * (pa - pb) + (qra + qbpa) * (pa - pt) + (qrb + qbpb) * (pb - pt) + loss_hose
+        qint * (pa - pb)
+        + (qra + qbpa) * (pa - pt)
+        + (qrb + qbpb) * (pb - pt)
+        + loss_hose
+        + qxa * (pa - patm)
+        + qxb * (pb - patm)
     )
     d[D_QPUMP] = qpump
     d[D_QSREL] = qsrel
@@ -366,6 +418,8 @@ def _flows(h, s, xs, y, x, v, lf, f, jac, d) -> None:
     d[D_QHA] = qha
     d[D_QHB] = qhb
     d[D_LOSS_HOSE] = loss_hose
+    d[D_QEXTA] = qxa
+    d[D_QEXTB] = qxb
 
 
 @numba.njit(cache=True)
@@ -444,20 +498,40 @@ def circuit_step(h, s, buf, k, x, v, diag, work) -> int:
     dt = h[H_DT]
     # spool: command ramp between the delayed samples at the ends of the step
     ua, ub = delayed_command(buf, k, int(h[H_EVERY]), h[H_DELAY])
-    z = s[S_X : S_Y + 1]
-    spool_step(
-        z,
-        h[H_PHI : H_PHI + 9].reshape((3, 3)),
-        h[H_G0 : H_G0 + 3],
-        h[H_G1 : H_G1 + 3],
-        ua,
-        ub,
-        h[H_SLIM],
-    )
+    spool_fault = int(s[S_SPOOL_FAULT])
+    if spool_fault == SPOOL_HARDOVER:
+        # torque-motor failure: the spool is driven to its hard-over opening at its own dynamics
+        ua = s[S_SPOOL_HO]
+        ub = s[S_SPOOL_HO]
+    if spool_fault != SPOOL_STUCK:
+        z = s[S_X : S_Y + 1]
+        spool_step(
+            z,
+            h[H_PHI : H_PHI + 9].reshape((3, 3)),
+            h[H_G0 : H_G0 + 3],
+            h[H_G1 : H_G1 + 3],
+            ua,
+            ub,
+            h[H_SLIM],
+        )
     xs = s[S_X]
+    # by-pass valve: opens (de-energised) or closes at a constant rate over its switching time
+    target = 1.0 - s[S_BYPASS]
+    if s[S_BPO] != target:
+        if h[H_BPT] <= 0.0:
+            s[S_BPO] = target
+        elif target > s[S_BPO]:
+            s[S_BPO] = min(target, s[S_BPO] + dt / h[H_BPT])
+        else:
+            s[S_BPO] = max(target, s[S_BPO] - dt / h[H_BPT])
+    # supply lost: the pump stops; an ideal source decays to return over its decay time
+    if s[S_SUPPLY_LOST] > 0.5 and h[H_SMODEL] < 0.5:
+        s[S_PS] = h[H_PT] + (s[S_PS] - h[H_PT]) * math.exp(-dt / s[S_SUPPLY_TAU])
     # pump: constant speed, or the servomotor's pressure regulator (explicit, conditional
     # integration)
-    if h[H_SMODEL] > 1.5:
+    if h[H_SMODEL] > 0.5 and s[S_SUPPLY_LOST] > 0.5:
+        s[S_PUMP_N] = 0.0
+    elif h[H_SMODEL] > 1.5:
         s[S_PUMP_N] = h[H_NMAX]
     elif h[H_SMODEL] > 0.5:
         err = h[H_PS] - s[S_PS]

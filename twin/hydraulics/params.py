@@ -133,6 +133,19 @@ class CylinderParams(ParamSet):
     relief_conductance_m3_s_pa: float = param(
         6.0e-10, "m^3/(s Pa)", "assumed: relief passes 36 L/min at 10 bar over cracking", gt=0.0
     )
+    cross_port_relief_pa: float = param(
+        0.0,
+        "Pa",
+        "assumed: cross-port relief valves (A <-> B), a passive force limiter; 0 = none (the "
+        "air-load stations set theirs, twin.scenario.STATION_DEFAULTS)",
+        ge=0.0,
+    )
+    cross_port_relief_conductance_m3_s_pa: float = param(
+        2.0e-9,
+        "m^3/(s Pa)",
+        "assumed: passes 120 L/min at 10 bar over cracking (more than the valve's hard-over flow)",
+        gt=0.0,
+    )
     seal_coulomb_force_n: float = param(200.0, "N", "assumed: SPEC 2.1 'a few hundred N'", ge=0.0)
     seal_static_force_n: float = param(
         300.0, "N", "assumed: breakaway force, above Coulomb (Stribeck)", ge=0.0
@@ -226,3 +239,11 @@ class BypassValveParams(ParamSet):
         20.0 * _L_PER_MIN, "m^3/s", "assumed: by-pass passes 20 L/min per chamber ...", gt=0.0
     )
     open_pressure_drop_pa: float = param(10.0e5, "Pa", "assumed: ... at 10 bar", gt=0.0)
+    switching_time_s: float = param(
+        0.01,
+        "s",
+        "assumed: solenoid-operated by-pass cartridge, 10 ms from de-energising to fully open "
+        "(ports cross over linearly); 0 = instantaneous",
+        ge=0.0,
+        le=1.0,
+    )

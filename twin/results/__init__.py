@@ -161,9 +161,9 @@ class _LazyChannels(Mapping):
         return len(self._keys)
 
 
-def load_results(path: str | Path, lazy: bool = False) -> Results:
+def load_results(path: str | Path, lazy: bool = False, until_s: float | None = None) -> Results:
     """Read ``results.h5`` (or a run directory containing it); ``lazy`` reads each channel only
-    when it is first used."""
+    when it is first used; ``until_s`` keeps the rows before that time."""
     p = Path(path)
     if p.is_dir():
         p = p / "results.h5"
@@ -186,6 +186,8 @@ def load_results(path: str | Path, lazy: bool = False) -> Results:
         f.visititems(visit)
         # rows every channel holds (a killed run may leave the last flush partly written)
         n = min([len(time), *lengths.values()])
+        if until_s is not None:
+            n = min(n, int(np.searchsorted(time[:n], until_s, side="left")))
         if lazy:
             channels: Mapping[str, np.ndarray] = _LazyChannels(p, list(lengths), n)
         else:

@@ -54,6 +54,9 @@ from twin.hydraulics.circuit import (
     D_QB,
     D_QBPA,
     D_QBPB,
+    D_QCP,
+    D_QEXTA,
+    D_QEXTB,
     D_QHA,
     D_QHB,
     D_QINT,
@@ -68,6 +71,7 @@ from twin.hydraulics.circuit import (
     H_AB,
     H_PATM,
     H_XMODEL,
+    S_BPO,
     S_PA,
     S_PB,
     S_PCA,
@@ -81,6 +85,19 @@ from twin.hydraulics.circuit import (
     command_push,
 )
 from twin.hydraulics.servo_valve import delayed_command
+from twin.rig.safety import (
+    E_OVERRUN,
+    ES_NEXT,
+    EV_CODE,
+    EV_TICK,
+    FL_OVERRUN_UNTIL,
+    VS_CAUSE,
+    VS_LAST_CTRL,
+    apply_event,
+    apply_sensor_fault,
+    overrun_start,
+    supervise,
+)
 from twin.sensors import SEN_LC, SEN_PA, SEN_PB, SEN_X, sense
 
 __all__ = ["STATION_CHANNELS", "Packed", "mj_step_pointer", "run_ticks"]
@@ -148,6 +165,10 @@ STATION_CHANNELS = (
     ("p_cb", "Pa", "container B pressure (= chamber B without containers)"),
     ("q_hose_a", "m^3/s", "flow from chamber A into its container"),
     ("q_hose_b", "m^3/s", "flow from chamber B into its container"),
+    ("safety_cause", "1", "rig supervisor: 0 armed, else the latched trip cause (twin.rig.safety)"),
+    ("bypass_opening", "1", "by-pass valve opening: 0 closed (energised), 1 open"),
+    ("q_leak_ext", "m^3/s", "external leakage of both chambers to atmosphere (injected faults)"),
+    ("q_cross_relief", "m^3/s", "cross-port relief (force limiter) flow A -> B"),
 )
 N_CH = len(STATION_CHANNELS)
 (
@@ -155,7 +176,7 @@ N_CH = len(STATION_CHANNELS)
     C_QA, C_QB, C_QS, C_QT, C_QINT, C_QRELA, C_QRELB, C_QBPA, C_QBPB, C_QPUMP, C_LOSSV,
     C_LOSSO, C_VA, C_VB, C_VGA, C_VGB, C_DUTCMD, C_DUTV, C_DUTLOAD, C_DUTI, C_DUTW, C_DUTU,
     C_DUTPA, C_DUTPB, C_VEST, C_UFF, C_FLCM, C_PAM, C_PBM, C_XM, C_FP, C_FMIX, C_FFB, C_NIS,
-    C_PCA, C_PCB, C_QHA, C_QHB,
+    C_PCA, C_PCB, C_QHA, C_QHB, C_SAFETY, C_BPO, C_QEXT, C_QCP,
 ) = range(N_CH)  # fmt: skip
 
 
@@ -188,7 +209,13 @@ class Packed(NamedTuple):
     mix: np.ndarray  # mix-filter state (ns,)
     kp: np.ndarray  # EKF parameters (ns, N_K)
     ks: np.ndarray  # EKF state (ns, N_KS)
+    svp: np.ndarray  # supervisor limits (ns, N_VP)
+    svs: np.ndarray  # supervisor state (ns, N_VS)
+    flt: np.ndarray  # injected sensor faults and controller overrun (ns, N_FL)
     work: np.ndarray  # scratch
+    ev: np.ndarray  # event schedule (n_events, N_EV), sorted by tick
+    evs: np.ndarray  # event state: next event, trip-log entries (int64)
+    trips: np.ndarray  # trip log (MAX_LOG, N_LOG)
 
 
 def mj_step_pointer():
@@ -205,9 +232,10 @@ M_FLC, M_PA, M_PB, M_X, M_FP, M_FMIX, M_FFB, M_VEST = 0, 1, 2, 3, 4, 5, 6, 7
 
 
 @numba.njit(cache=True)
-def _control_tick(pk, i, j, kc, qpos, qvel, ref, dtc):
-    """Sensors, DUT controller, force reference, feed-forward, feedback filters and force
-    controller of station ``i`` at control tick ``kc``."""
+def _control_tick(pk, i, j, k, kc, qpos, qvel, ref, dt, dtc):
+    """Sensors, DUT controller, force reference, feed-forward, feedback filters, the rig
+    supervisor and the force controller of station ``i`` at control tick ``kc`` (physics step
+    ``k``)."""
     ids = pk.ids[i]
     sp = pk.sp[i]
     hs = pk.hs[i]
@@ -216,12 +244,17 @@ def _control_tick(pk, i, j, kc, qpos, qvel, ref, dtc):
     sens = pk.sens[i]
     meas = pk.meas[i]
     # sensors (noise samples: ref[j, i, 2:6])
+    flt = pk.flt
     f_lc = sense(senp, sens, SEN_LC, -sp[SP_LC_K] * qpos[ids[I_LC_QPOS]], ref[j, i, 2])
+    f_lc = apply_sensor_fault(flt, i, SEN_LC, f_lc)
     cont = hp[H_XMODEL] > 0.5
     pa_m = sense(senp, sens, SEN_PA, hs[S_PCA] if cont else hs[S_PA], ref[j, i, 3])
+    pa_m = apply_sensor_fault(flt, i, SEN_PA, pa_m)
     pb_m = sense(senp, sens, SEN_PB, hs[S_PCB] if cont else hs[S_PB], ref[j, i, 4])
+    pb_m = apply_sensor_fault(flt, i, SEN_PB, pb_m)
     dq = ids[I_DUT_QPOS]
     x_d = sense(senp, sens, SEN_X, qpos[dq] if dq >= 0 else 0.0, ref[j, i, 5])
+    x_d = apply_sensor_fault(flt, i, SEN_X, x_d)
     meas[M_FLC] = f_lc
     meas[M_PA] = pa_m
     meas[M_PB] = pb_m
@@ -267,8 +300,24 @@ def _control_tick(pk, i, j, kc, qpos, qvel, ref, dtc):
     meas[M_FP] = f_p
     meas[M_FMIX] = f_mix
     meas[M_FFB] = f_fb
-    pk.ucur[i] = force_command(cp, f_ref, f_fb, u_ff)
+    # the supervisor judges this tick's sensor outputs before any command leaves
+    _supervise(pk, i, k, qpos, dt, dtc)
+    if pk.svs[i, VS_CAUSE] != 0.0:
+        pk.ucur[i] = 0.0  # tripped: the supervisor has switched the valve drive off
+    else:
+        pk.ucur[i] = force_command(cp, f_ref, f_fb, u_ff)
     command_push(pk.hp[i], pk.hs[i], pk.bufs[i], kc, pk.ucur[i])
+
+
+@numba.njit(cache=True)
+def _supervise(pk, i, k, qpos, dt, dtc):
+    """The rig supervisor of station ``i`` at control tick step ``k`` (reads the outputs the
+    sensors last gave)."""
+    sp = pk.sp[i]
+    meas = pk.meas[i]
+    f_true = -sp[SP_LC_K] * qpos[pk.ids[i, I_LC_QPOS]]
+    supervise(pk, i, k, dt, dtc, sp[SP_R], -f_true / sp[SP_R], meas[M_FLC], meas[M_PA],
+              meas[M_PB], meas[M_X], meas[M_FP], pk.fref[i] - meas[M_FFB])  # fmt: skip
 
 
 @numba.njit(cache=True)
@@ -335,6 +384,10 @@ def _log_row(pk, i, r, qpos, qvel, x_cmd):
     r[c0 + C_PCB] = hs[S_PCB] if cont else hs[S_PB]
     r[c0 + C_QHA] = diag[D_QHA]
     r[c0 + C_QHB] = diag[D_QHB]
+    r[c0 + C_SAFETY] = pk.svs[i, VS_CAUSE]
+    r[c0 + C_BPO] = hs[S_BPO]
+    r[c0 + C_QEXT] = diag[D_QEXTA] + diag[D_QEXTB]
+    r[c0 + C_QCP] = diag[D_QCP]
 
 
 @numba.njit(cache=True)
@@ -358,13 +411,27 @@ def run_ticks(step, m_addr, d_addr, qpos, qvel, ctrl, pk, ref, k0, n_ticks, log_
     rows = 0
     dtc = dt * ctrl_every
     work = pk.work
+    ev = pk.ev
+    evs = pk.evs
     for j in range(n_ticks):
         k = k0 + j
         do_log = (k % log_every) == 0
+        while evs[ES_NEXT] < ev.shape[0] and ev[evs[ES_NEXT], EV_TICK] <= k:
+            e = ev[evs[ES_NEXT]]
+            if int(e[EV_CODE]) == E_OVERRUN:
+                overrun_start(pk, e, k, ns)
+            else:
+                apply_event(pk, e, ns)
+            evs[ES_NEXT] += 1
         for i in range(ns):
             ids = pk.ids[i]
             if k % ctrl_every == 0:
-                _control_tick(pk, i, j, k // ctrl_every, qpos, qvel, ref, dtc)
+                if k >= pk.flt[i, FL_OVERRUN_UNTIL]:
+                    pk.svs[i, VS_LAST_CTRL] = k
+                    _control_tick(pk, i, j, k, k // ctrl_every, qpos, qvel, ref, dt, dtc)
+                else:
+                    # overrun: the controller misses its tick, its supervisor (own task) runs
+                    _supervise(pk, i, k, qpos, dt, dtc)
             ctrl[ids[I_ACT]] = circuit_force(pk.hp[i], pk.hs[i], qvel[ids[I_ROD_DOF]])
             dut_type = int(pk.sp[i, SP_DUT_TYPE])
             if dut_type == DUT_EMA:

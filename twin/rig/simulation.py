@@ -28,6 +28,7 @@ from twin.results import ResultsWriter, load_results, write_summary
 from twin.rig.kernel import (
     C_FMEAS,
     C_FREF,
+    C_SAFETY,
     C_U,
     I_DUT_QPOS,
     I_ROD_DOF,
@@ -37,7 +38,8 @@ from twin.rig.kernel import (
     mj_step_pointer,
     run_ticks,
 )
-from twin.rig.station import build_station, stack_stations
+from twin.rig.safety import CAUSES, ES_NLOG, LOG_TRIP, MAX_LOG, SENSOR_NAMES
+from twin.rig.station import build_station, stack_stations, station_events
 from twin.scenario import Scenario
 
 __all__ = ["RunOutcome", "Simulation", "create_simulation", "reference_signal"]
@@ -144,7 +146,7 @@ class Simulation:
         layout, rows = build_station(sc, m, self.data)
         self.layouts = [layout]
         self.station_names = tuple(lay.name for lay in self.layouts)
-        self.pk = stack_stations([rows])
+        self.pk = stack_stations([rows], station_events(sc, self.station_names, [sc.hydraulics]))
         self.k = 0
         self.n_total = round(run.duration_s / self.dt)
         self.rng = np.random.default_rng(run.seed)
@@ -255,6 +257,9 @@ class Simulation:
         }
         status = "completed"
         message = ""
+        self.trip_log: list[dict[str, Any]] = []
+        self._trips_read = 0
+        self._log_full = False
         # load (or compile) the kernel before the clock starts: zero ticks
         self.advance(np.zeros((1, len(self.station_names), 6)), 0, log_buf)
         t_reached = 0.0
@@ -291,6 +296,7 @@ class Simulation:
                         status = "diverged"
                         message = f"MuJoCo reported {warn} by t = {t_reached:.6g} s"
                         break
+                    self._collect_trips()
                     lost = self._force_loop_check(log_buf[:rows], history)
                     if lost:
                         status = "diverged"
@@ -299,6 +305,17 @@ class Simulation:
             except KeyboardInterrupt:
                 status = "interrupted"
                 message = f"interrupted by the user at t = {t_reached:.6g} s"
+        self._collect_trips()
+        tripped = [e for e in self.trip_log if e["event"] == "trip"]
+        if status == "completed" and tripped:
+            status = "tripped"
+            first = tripped[0]
+            message = (
+                f"rig supervisor tripped {len(tripped)} time(s); first at t = "
+                f"{first['time_s']:.6g} s: station {first['station']!r}, {first['cause']}"
+                + (f" ({first['sensor']})" if first["sensor"] else "")
+                + f", DUT force {first['dut_force_n'] / 1e3:.3g} kN"
+            )
         self._replay_append(replay, np.zeros(0), np.zeros((0, self.model.nq)), flush=True)
         wall = _time.perf_counter() - wall0
         replay.close()
@@ -312,6 +329,7 @@ class Simulation:
             "wall_time_s": wall,
             "real_time_factor": t_reached / wall if wall > 0 else float("nan"),
             "metrics": {},
+            "trips": self.trip_log,
             "versions": {
                 "mujoco": mujoco.__version__,
                 "numpy": np.__version__,
@@ -319,12 +337,58 @@ class Simulation:
             },
             "scenario_parameters": sc.to_dict(),
         }
+        summary["safety"] = self._dut_force_summary(out)
         write_summary(out / "summary.json", summary)
-        if status == "completed":
-            summary["metrics"] = scenario_metrics(sc, load_results(out, lazy=True))
-            summary["metrics"].update(self.run_metrics())
+        if status in ("completed", "tripped"):
+            # a tripped run is judged on what came before its first trip
+            until = tripped[0]["time_s"] if tripped else None
+            if until is not None:
+                summary["metrics_until_s"] = until
+            res = load_results(out, lazy=True, until_s=until)
+            if len(res.time) >= 2:
+                summary["metrics"] = scenario_metrics(sc, res)
+                summary["metrics"].update(self.run_metrics())
             write_summary(out / "summary.json", summary)
         return RunOutcome(out, summary)
+
+    def _dut_force_summary(self, out: Path) -> dict[str, Any]:
+        """Peak force on each actuator under test over the logged run, against the limit."""
+        res = load_results(out, lazy=True)
+        peaks = {}
+        for st in self.station_names:
+            f = np.asarray(res[f"{st}.dut_load"])
+            peaks[st] = float(np.max(np.abs(f))) if f.size else 0.0
+        lim = self.scenario.safety.dut_force_limit_n
+        return {
+            "peak_dut_force_n": peaks,
+            "dut_force_limit_n": lim,
+            "limit_exceeded": any(v >= lim for v in peaks.values()),
+        }
+
+    def _collect_trips(self) -> None:
+        """Move the compiled loop's new trip-log rows into :attr:`trip_log` (dicts)."""
+        n = int(self.pk.evs[ES_NLOG])
+        for r in self.pk.trips[self._trips_read : min(n, MAX_LOG)]:
+            sensor = int(r[7])
+            self.trip_log.append({
+                "event": "trip" if r[6] == LOG_TRIP else "reset",
+                "time_s": float(r[0] * self.dt),
+                "station": self.station_names[int(r[1])],
+                "cause": CAUSES[int(r[2])] if r[6] == LOG_TRIP else "reset",
+                "sensor": SENSOR_NAMES[sensor] if sensor >= 0 else "",
+                "dut_force_n": float(r[3]),
+                "value": float(r[4]),
+                "limit": float(r[5]),
+            })  # fmt: skip
+        self._trips_read = min(n, MAX_LOG)
+        if n > MAX_LOG and not self._log_full:
+            self._log_full = True
+            self.trip_log.append({
+                "event": "log_full", "time_s": float("nan"), "station": "",
+                "cause": f"trip log full: {MAX_LOG} entries kept, later ones dropped",
+                "sensor": "", "dut_force_n": float("nan"), "value": float("nan"),
+                "limit": float("nan"),
+            })  # fmt: skip
 
     def run_metrics(self) -> dict[str, Any]:
         """Metrics only the simulation object knows (not in the logged channels); none here."""
@@ -344,6 +408,8 @@ class Simulation:
         ulim = sc.controller.command_limit
         for i, st in enumerate(self.station_names):
             c0 = 1 + i * N_CH
+            if np.any(rows[:, c0 + C_SAFETY] != 0.0):
+                continue  # tripped: the supervisor has taken the load off; no loop to judge
             # cheap test on this chunk's rows first
             u_now = rows[:, c0 + C_U]
             e_now = rows[:, c0 + C_FREF] - rows[:, c0 + C_FMEAS]

@@ -8,6 +8,7 @@ so that no number lives in two places.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -61,6 +62,7 @@ from twin.rig.kernel import (
     SP_REF_MODE,
     Packed,
 )
+from twin.rig.safety import MAX_LOG, N_EV, N_FL, N_LOG, N_VS, pack_events, pack_safety
 from twin.scenario import Scenario
 from twin.sensors import N_SEN, SEN_LC, SEN_PA, SEN_PB, SEN_X, pack_sensors
 
@@ -234,6 +236,7 @@ def build_station(
     sens0[0, SEN_PB] = hs[0, S_PB]
     sens0[0, SEN_X] = d.qpos[ids[0, I_DUT_QPOS]] if dut_j >= 0 else 0.0
     _, leak = flow_gains(sc.hydraulics)
+    armed = sc.safety.enabled and sc.hydraulics.bypass.energised
     rows = {
         "ids": ids,
         "sp": sp,
@@ -261,12 +264,36 @@ def build_station(
         "mix": np.zeros(1),
         "kp": pack_ekf(sc.ekf, sc.hydraulics, dtc, leak)[None, :].copy(),
         "ks": ekf_initial_state(0.0)[None, :].copy(),
+        # the supervisor is armed only when the load system starts connected (by-pass energised)
+        "svp": pack_safety(
+            dataclasses.replace(sc.safety, enabled=armed),
+            pack_sensors(sc.sensors, dtc),
+            sup.supply_pressure_pa,
+            sc.controller.mode == "force",
+            dut_j >= 0 and not mech.dut_locked,
+        )[None, :].copy(),
+        "svs": np.zeros((1, N_VS)),
+        "flt": np.zeros((1, N_FL)),
     }
     layout = StationLayout(station_name(sc.station), dut_type, lock_eq, ratio, fit.max_error)
     return layout, rows
 
 
-def stack_stations(rows: list[dict[str, np.ndarray]]) -> Packed:
-    """Stack the one-row arrays of several stations into the kernel's :class:`Packed`."""
+def stack_stations(rows: list[dict[str, np.ndarray]], events: np.ndarray | None = None) -> Packed:
+    """Stack the one-row arrays of several stations into the kernel's :class:`Packed`, with
+    the event schedule (:func:`twin.rig.safety.pack_events`; none by default)."""
     fields = {k: np.ascontiguousarray(np.concatenate([r[k] for r in rows])) for k in rows[0]}
-    return Packed(**fields, work=np.zeros(WORK_LEN))
+    ev = np.zeros((0, N_EV)) if events is None else np.ascontiguousarray(events, dtype=float)
+    return Packed(**fields, work=np.zeros(WORK_LEN), ev=ev, evs=np.zeros(2, dtype=np.int64),
+                  trips=np.zeros((MAX_LOG, N_LOG)))  # fmt: skip
+
+
+def station_events(sc, station_names: tuple[str, ...], layouts_params: list) -> np.ndarray:
+    """The scenario's ``[[events]]`` packed for stations ``station_names``; ``layouts_params``
+    holds each station's hydraulic :class:`CircuitParams`."""
+    return pack_events(
+        sc.events, station_names, sc.run.physics_dt_s,
+        tuple(p.oil.density_kg_m3 for p in layouts_params),
+        (sc.safety.pressure_range_min_pa, sc.safety.pressure_range_max_pa),
+        tuple(p.valve.spool_limit for p in layouts_params),
+    )  # fmt: skip

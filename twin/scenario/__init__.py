@@ -43,6 +43,7 @@ from twin.hydraulics.params import (
     SupplyParams,
 )
 from twin.params import ParamSet, param
+from twin.rig.safety import EventParams, SafetyParams
 from twin.sensors import (
     LoadCellSensorParams,
     PositionSensorParams,
@@ -206,6 +207,7 @@ _SECTIONS = {
     "friction": FrictionParams,
     "model_stick": ModelStickParams,
     "loader": DIControllerParams,
+    "safety": SafetyParams,
 }
 _SENSORS = {
     "load_cell": LoadCellSensorParams,
@@ -216,12 +218,17 @@ _SENSORS = {
 _SHA_HYD = {"valve": SHAServoValveParams, "cylinder": SHACylinderParams, "supply": SHASupplyParams}
 _TOP = {
     "name", "description", "station", "kind", "hydraulics", "dut", "feedforward", "sensors",
-    "surfaces", "pilot", "stick_sensors", "loader_flight", *_SECTIONS,
+    "surfaces", "pilot", "stick_sensors", "loader_flight", "events", *_SECTIONS,
 }  # fmt: skip
 
 #: Station defaults applied before a scenario's own values (dotted keys), with their sources.
 STATION_DEFAULTS: dict[str, dict[str, Any]] = {
-    "ema_station": {},
+    "ema_station": {
+        # assumed: the rig's passive force limiter, cross-port relief at 165 bar x 1.94e-3 m^2
+        # = 32.0 kN, 80 % of the DUTs' 40 kN ([AL] 3.2) through the 1:1 lever (the margin
+        # covers the load cell's ringing on a hard-over: +3 kN, tests/physics/test_safety.py)
+        "hydraulics.cylinder.cross_port_relief_pa": 165.0e5,
+    },
     "iron_bird": {},
     "stick": {},
     "sha_station": {
@@ -234,6 +241,9 @@ STATION_DEFAULTS: dict[str, dict[str, Any]] = {
         # twin design at the same margins as the EMA side (60 deg phase margin), see
         # tests/unit/test_linear_design.py
         "controller.proportional_gain_1_n": SHA_SIDE_GAIN_1_N,
+        # assumed: the force limiter at 80 % of the DUTs' 40 kN through the 1:2 lever
+        # (20 kN on the load side): 0.8 x 20 kN / 1.159e-3 m^2 = 138 bar
+        "hydraulics.cylinder.cross_port_relief_pa": 138.0e5,
     },
     "load_cylinder": {},
 }
@@ -268,6 +278,8 @@ class Scenario:
     friction: FrictionParams = field(default_factory=FrictionParams)
     model_stick: ModelStickParams = field(default_factory=ModelStickParams)
     loader: DIControllerParams = field(default_factory=DIControllerParams)
+    safety: SafetyParams = field(default_factory=SafetyParams)
+    events: tuple = ()
     pilot: Any = None
     stick_sensors: Any = None
     loader_flight: Any = None
@@ -303,6 +315,7 @@ class Scenario:
         }
         d["sensors"] = {k: dataclasses.asdict(getattr(self.sensors, k)) for k in _SENSORS}
         d["surfaces"] = {k: dataclasses.asdict(v) for k, v in self.surfaces.items()}
+        d["events"] = [dataclasses.asdict(e) for e in self.events]
         d["feedforward"] = {
             **dataclasses.asdict(self.feedforward),
             "ema_model": dataclasses.asdict(self.ema_model),
@@ -482,6 +495,11 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario
                      ("loader_flight", LoaderFlightParams)):  # fmt: skip
         if sec in data:
             kw[sec] = _build(cls, data[sec], sec)
+    if "events" in data:
+        evs = data["events"]
+        if not isinstance(evs, list):
+            raise ScenarioError(f"events must be an array of tables ([[events]]), got {evs!r}")
+        kw["events"] = tuple(_build(EventParams, e, f"events[{n}]") for n, e in enumerate(evs))
     if "surfaces" in data:
         surf = data["surfaces"]
         if not isinstance(surf, dict):

@@ -1,0 +1,185 @@
+"""Rig supervisor and fault injection (issue 9, SPEC 2.1, [AL] 3.3).
+
+One test per injected fault of the catalogue (:mod:`twin.analysis.faults`): the supervisor
+trips for the expected cause within the case's delay, and the force on the actuator under test
+stays below its limit. Then latching and reset, the E-stop on a five-station mission, the
+by-pass switching and the cross-port force limiter, and event validation.
+"""
+
+import numpy as np
+import pytest
+
+import twin
+from twin.analysis.faults import FAULT_CASES, FAULT_TIME_S, run_fault_case
+from twin.errors import ScenarioError
+from twin.hydraulics.circuit import (
+    D_QA,
+    D_QCP,
+    D_QINT,
+    D_QS,
+    S_BPO,
+    S_PA,
+    S_PB,
+    CircuitParams,
+    initial_state,
+    run_circuit,
+)
+from twin.hydraulics.params import BypassValveParams, CylinderParams
+
+DT = 1.0e-4
+
+
+@pytest.mark.parametrize("case", FAULT_CASES, ids=[c.name for c in FAULT_CASES])
+def test_fault_is_caught_and_the_dut_stays_below_its_limit(case, tmp_path):
+    row = run_fault_case(case, supervisor=True, out_dir=tmp_path)
+    assert row["peak_dut_force_n"] < row["dut_force_limit_n"], row
+    if case.cause is None:
+        assert row["status"] == "completed", row["message"]
+        return
+    assert row["status"] == "tripped", row["message"]
+    assert row["cause"].split(" ")[0] == case.cause, row
+    assert 0.0 <= row["trip_delay_s"] <= case.max_delay_s, row
+    # after the trip the by-pass opens and the load comes off
+    res = twin.load_results(tmp_path)
+    st = str(res.attrs["stations"])
+    t_trip = FAULT_TIME_S + row["trip_delay_s"]
+    after = res.time > t_trip + 0.03
+    assert np.all(res[f"{st}.bypass_opening"][after] == 1.0)
+    assert np.all(res[f"{st}.safety_cause"][after] > 0)
+    assert np.max(np.abs(res[f"{st}.dut_load"][after])) < 0.1 * row["dut_force_limit_n"]
+
+
+def test_load_cell_drop_out_without_the_supervisor_loads_the_dut_to_the_limiter(tmp_path):
+    """Why the supervisor matters: with it off, the loop chases the 0 N reading until the
+    cross-port relief (the passive limiter, 32 kN) holds the force."""
+    on = run_fault_case(FAULT_CASES[0], supervisor=True, out_dir=tmp_path / "on")
+    off = run_fault_case(FAULT_CASES[0], supervisor=False, out_dir=tmp_path / "off")
+    assert off["cause"] == ""
+    assert off["peak_dut_force_n"] > 31.0e3
+    assert on["peak_dut_force_n"] < 0.75 * off["peak_dut_force_n"]
+
+
+def _reset_run(tmp_path, events, duration=0.2):
+    over = {"events": events, "run.duration_s": duration,
+            "reference.times_s": [0.0, 0.01], "reference.force_n": [0.0, 10.0e3]}  # fmt: skip
+    return twin.run("ema-safety", over, tmp_path)
+
+
+def test_trip_latches_until_reset_and_the_force_comes_back(tmp_path):
+    out = _reset_run(tmp_path, [{"kind": "estop", "time_s": 0.05},
+                                {"kind": "reset", "time_s": 0.12}])  # fmt: skip
+    s = out.summary
+    assert s["status"] == "tripped"
+    assert [e["event"] for e in s["trips"]] == ["trip", "reset"]
+    assert s["trips"][0]["cause"] == "estop"
+    assert s["trips"][0]["time_s"] == pytest.approx(0.05, abs=1e-12)
+    assert s["trips"][1]["time_s"] == pytest.approx(0.12, abs=1e-12)
+    r = out.results
+    t, cause, f = r.time, r["ema.safety_cause"], r["ema.force_meas"]
+    assert np.all(cause[(t >= 0.05) & (t < 0.12)] == 1)  # latched: estop
+    assert np.all(cause[t >= 0.12] == 0)
+    assert np.max(np.abs(f[(t > 0.09) & (t < 0.12)])) < 1.0e3  # load off
+    assert abs(f[-1] - 10.0e3) < 0.02 * 10.0e3  # re-armed, the loop holds 10 kN again
+
+
+def test_reset_with_the_fault_still_present_trips_again(tmp_path):
+    out = _reset_run(tmp_path, [{"kind": "sensor_nan", "sensor": "load_cell", "time_s": 0.05},
+                                {"kind": "reset", "time_s": 0.1}])  # fmt: skip
+    log = out.summary["trips"]
+    assert [(e["event"], e["cause"]) for e in log] == [
+        ("trip", "sensor_nan"),
+        ("reset", "reset"),
+        ("trip", "sensor_nan"),
+    ]
+    assert log[2]["time_s"] == pytest.approx(0.1, abs=1.5 * DT)
+    assert np.max(np.abs(out.results["ema.dut_load"])) < 40.0e3
+
+
+@pytest.mark.slow
+def test_estop_trips_every_station_of_the_mission(tmp_path):
+    out = twin.run("mission-roll-pitch", {"run.duration_s": 0.6,
+                                          "events": [{"kind": "estop", "time_s": 0.5}]},
+                   tmp_path)  # fmt: skip
+    s = out.summary
+    assert s["status"] == "tripped"
+    trips = [e for e in s["trips"] if e["event"] == "trip"]
+    assert sorted(e["station"] for e in trips) == sorted(("ihl", "ihr", "ohl", "ohr", "rud"))
+    assert all(e["cause"] == "estop" and e["time_s"] == pytest.approx(0.5) for e in trips)
+
+
+def test_supervisor_is_deterministic(tmp_path):
+    a = run_fault_case(FAULT_CASES[2], out_dir=tmp_path / "a")
+    b = run_fault_case(FAULT_CASES[2], out_dir=tmp_path / "b")
+    ra, rb = twin.load_results(tmp_path / "a"), twin.load_results(tmp_path / "b")
+    assert a["trip_delay_s"] == b["trip_delay_s"]
+    for k in ("ema.force_meas", "ema.p_a", "ema.safety_cause"):
+        assert np.array_equal(ra[k], rb[k])
+
+
+# ---- hydraulic parts of the safety chain ------------------------------------------------------
+def test_bypass_opens_linearly_over_its_switching_time():
+    """De-energised at step 0: the opening reaches k dt / T_sw after step k, then 1; the servo
+    valve's supply flow falls with 1 - b."""
+    p = CircuitParams(bypass=BypassValveParams(switching_time_s=0.01))
+    n = 300
+    s, d = run_circuit(p, DT, np.full(n, 0.5), np.zeros(n), np.zeros(n),
+                       energised=np.zeros(n), initial=initial_state(p, 50e5))  # fmt: skip
+    k = np.arange(1, n + 1)
+    assert np.allclose(s[:, S_BPO], np.minimum(1.0, k * DT / 0.01), rtol=0, atol=1e-12)
+    assert np.all(d[100:, D_QS] == 0.0)
+    assert d[10, D_QS] != 0.0
+
+
+def test_cross_port_relief_limits_the_load_pressure():
+    """Valve hard-over against a locked rod: the load pressure settles just above the
+    cross-port cracking pressure, where the relief passes the valve's flow (mass balance of
+    chamber A at rest: q_A = q_leak + q_relief)."""
+    pcp = 185.0e5
+    cyl = CylinderParams(cross_port_relief_pa=pcp)
+    p = CircuitParams(cylinder=cyl)
+    n = 3000
+    s, d = run_circuit(p, DT, np.ones(n), np.zeros(n), np.zeros(n))
+    dp = s[-1, S_PA] - s[-1, S_PB]
+    qa = d[-1, D_QA]
+    assert qa > 0
+    assert qa == pytest.approx(d[-1, D_QINT] + d[-1, D_QCP], rel=1e-6)
+    over = dp - pcp
+    assert over == pytest.approx(d[-1, D_QCP] / cyl.cross_port_relief_conductance_m3_s_pa,
+                                 rel=1e-9)  # fmt: skip
+    assert 0.0 < over < 10.0e5
+
+
+# ---- event validation -------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("event", "match"),
+    [
+        ({"kind": "meteor", "time_s": 0.1}, "events\\[0\\].kind"),
+        ({"kind": "load_cell_bias", "time_s": 0.1}, "events\\[0\\].bias_n.*must be set"),
+        ({"kind": "estop", "time_s": 0.1, "bias_n": 5.0}, "bias_n.*does not apply"),
+        (
+            {"kind": "hose_burst", "time_s": 0.1, "chamber": "c", "orifice_diameter_m": 1e-3},
+            "chamber",
+        ),
+        ({"kind": "spool_hardover", "time_s": 0.1, "direction": 0.5}, "direction"),
+        ({"kind": "estop", "time_s": -1.0}, "time_s"),
+        ({"kind": "estop", "time_s": 0.1, "station": "nowhere"}, "events\\[0\\].station"),
+        ({"kind": "sensor_nan", "time_s": 0.1, "sensor": "dut_position"}, "sensor"),
+        ({"kind": "estop", "time_s": 0.1, "speed": 3}, "unknown key events\\[0\\].speed"),
+    ],
+)
+def test_bad_events_are_named(event, match, tmp_path):
+    with pytest.raises(ScenarioError, match=match):
+        twin.run("ema-safety", {"events": [event]}, tmp_path)
+
+
+def test_multi_station_fault_must_name_its_station(tmp_path):
+    with pytest.raises(ScenarioError, match=r"events\[0\]\.station: must name one of ihl"):
+        twin.run("mission-roll-pitch", {"events": [{"kind": "spool_stuck", "time_s": 0.1}]},
+                 tmp_path)  # fmt: skip
+
+
+def test_bad_safety_limits_are_named():
+    with pytest.raises(ScenarioError, match=r"safety\.dut_position_min_m"):
+        twin.load_scenario("ema-safety", {"safety.dut_position_min_m": 0.05})
+    with pytest.raises(ScenarioError, match=r"safety\.supply_pressure_min_fraction"):
+        twin.load_scenario("ema-safety", {"safety.supply_pressure_min_fraction": 1.5})

@@ -1,0 +1,152 @@
+"""The fault catalogue: one injected fault per case on a loaded, locked station, with and
+without the rig supervisor, and the table of what the supervisor did.
+
+Every case starts from the scenario ``ema-safety`` (EMA side, DUT locked: 10 kN held, the fault
+at 0.07 s, a 25 kN demand at 0.1 s that exposes latent faults, run to 0.2 s) with the case's
+own overrides. ``fault_table()`` runs them all; ``tests/physics/test_safety.py`` asserts each
+row; ``scripts/fault_table.py`` prints the table of the closing note.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["FAULT_CASES", "FaultCase", "fault_table", "format_fault_table", "run_fault_case"]
+
+BASE_SCENARIO = "ema-safety"
+FAULT_TIME_S = 0.07
+
+
+@dataclass(frozen=True)
+class FaultCase:
+    """One injected fault: the event, extra overrides, the expected trip cause (None: the
+    supervisor is not expected to trip) and the longest acceptable trip delay [s]."""
+
+    name: str
+    event: dict[str, Any]
+    cause: str | None
+    max_delay_s: float
+    overrides: dict[str, Any] = field(default_factory=dict)
+    why: str = ""
+
+
+_NOISY = {
+    # rig-like sensor noise ([AL] 6.2 order of magnitude), so the stuck test is live
+    "sensors.load_cell.noise_std_n": 10.0,
+    "sensors.pressure_a.noise_std_pa": 1.0e4,
+    "sensors.pressure_b.noise_std_pa": 1.0e4,
+}
+
+FAULT_CASES = (
+    FaultCase("load-cell drop-out", {"kind": "load_cell_dropout"}, "sensor_disagreement",
+              0.006, why="reads 0 N; the pressures still see 10 kN"),
+    FaultCase("load-cell bias +8 kN", {"kind": "load_cell_bias", "bias_n": 8.0e3},
+              "sensor_disagreement", 0.006),
+    FaultCase("load-cell stuck (noisy sensor)", {"kind": "load_cell_stuck"}, "sensor_stuck",
+              0.021, overrides=_NOISY, why="a live noisy channel stops changing"),
+    FaultCase("load-cell stuck (ideal sensor)", {"kind": "load_cell_stuck"},
+              "force_limit", 0.040,
+              why="latent until the 25 kN demand at 0.1 s drives the force away"),
+    FaultCase("pressure sensor A failed", {"kind": "pressure_sensor_failure",
+                                           "sensor": "pressure_a"}, "sensor_range", 0.0002),
+    FaultCase("load-cell channel NaN", {"kind": "sensor_nan", "sensor": "load_cell"},
+              "sensor_nan", 0.0002),
+    FaultCase("servo-valve spool stuck", {"kind": "spool_stuck"}, "valve_monitor", 0.040,
+              why="latent until the demand at 0.1 s"),
+    FaultCase("servo-valve hard-over", {"kind": "spool_hardover", "direction": 1.0},
+              "force_limit", 0.005),
+    FaultCase("servo-valve hard-over, SHA side (1:2 lever)",
+              {"kind": "spool_hardover", "direction": 1.0}, "force_limit", 0.005,
+              overrides={"station": "sha_station"}),
+    FaultCase("hose burst, chamber A (4 mm)", {"kind": "hose_burst", "chamber": "a",
+                                               "orifice_diameter_m": 0.004}, "force_error",
+              0.055, why="the loop holds 10 kN but cannot reach 25 kN"),
+    FaultCase("external leak, chamber A (0.3 mm)", {"kind": "external_leak", "chamber": "a",
+                                                    "orifice_diameter_m": 0.0003}, None, 0.0,
+              why="0.6 L/min: the loop compensates; needs flow-balance leak detection"),
+    FaultCase("supply loss (ideal source, 20 ms decay)", {"kind": "supply_loss",
+                                                          "decay_time_s": 0.02},
+              "supply_pressure_low", 0.013),
+    FaultCase("supply loss (pump + accumulator, pump stops)", {"kind": "supply_loss"},
+              None, 0.0, overrides={"hydraulics.supply.model": "pump_accumulator"},
+              why="the 1 L accumulator holds the supply for tens of seconds against the "
+                  "locked rod's leakage; the pressure switch trips when it falls"),
+    FaultCase("controller overrun (2 ms of missed ticks)", {"kind": "controller_overrun",
+                                                            "duration_s": 0.002},
+              "watchdog", 0.0006),
+    FaultCase("E-stop", {"kind": "estop"}, "estop", 0.0001),
+)  # fmt: skip
+
+
+def run_fault_case(
+    case: FaultCase, supervisor: bool = True, out_dir: Path | None = None
+) -> dict[str, Any]:
+    """Run one case; returns its row: trip cause, delay after the fault, peak DUT force after
+    the fault, the DUT limit, status."""
+    import twin
+
+    ev = {"time_s": FAULT_TIME_S, **case.event}
+    over = {**case.overrides, "events": [ev], "safety.enabled": supervisor}
+    out = Path(out_dir) if out_dir is not None else Path(tempfile.mkdtemp(prefix="twin-fault-"))
+    o = twin.run(BASE_SCENARIO, over, out)
+    s = o.summary
+    st = s["scenario_parameters"]
+    res = twin.load_results(out, lazy=True)
+    station = str(res.attrs["stations"]).split(",")[0]
+    t = res.time
+    sel = t >= FAULT_TIME_S
+    dut = np.asarray(res[f"{station}.dut_load"])
+    trips = [e for e in s["trips"] if e["event"] == "trip"]
+    first = trips[0] if trips else None
+    return {
+        "case": case.name,
+        "supervisor": supervisor,
+        "status": s["status"],
+        "cause": first["cause"] + (f" ({first['sensor']})" if first["sensor"] else "")
+        if first
+        else "",
+        "trip_delay_s": first["time_s"] - FAULT_TIME_S if first else float("nan"),
+        "dut_force_at_trip_n": abs(first["dut_force_n"]) if first else float("nan"),
+        "peak_dut_force_n": float(np.max(np.abs(dut[sel]))),
+        "dut_force_limit_n": st["safety"]["dut_force_limit_n"],
+        "message": s["message"],
+        "out_dir": str(out),
+    }
+
+
+def fault_table(root: Path | None = None, without: bool = True) -> list[dict[str, Any]]:
+    """Every case with the supervisor (and, with ``without``, also without it)."""
+    rows = []
+    for n, case in enumerate(FAULT_CASES):
+        for sup in (True, False) if without else (True,):
+            d = None if root is None else Path(root) / f"{n:02d}-{'on' if sup else 'off'}"
+            rows.append(run_fault_case(case, sup, d))
+    return rows
+
+
+def format_fault_table(rows: list[dict[str, Any]]) -> str:
+    """Markdown: one row per fault, the supervisor's trip and the peak DUT force with and
+    without it."""
+    on = [r for r in rows if r["supervisor"]]
+    off = {r["case"]: r for r in rows if not r["supervisor"]}
+    lines = [
+        "| injected fault (at 0.07 s) | trip cause | trip after fault | peak DUT force | "
+        "below DUT limit | without supervisor |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in on:
+        delay = "no trip" if not r["cause"] else f"{r['trip_delay_s'] * 1e3:.1f} ms"
+        lim = r["dut_force_limit_n"]
+        ok = "yes" if r["peak_dut_force_n"] < lim else "**NO**"
+        o = off.get(r["case"])
+        other = f"{o['peak_dut_force_n'] / 1e3:.1f} kN, {o['status']}" if o else ""
+        lines.append(
+            f"| {r['case']} | {r['cause'] or '-'} | {delay} | "
+            f"{r['peak_dut_force_n'] / 1e3:.1f} kN | {ok} ({lim / 1e3:.0f} kN) | {other} |"
+        )
+    return "\n".join(lines)
