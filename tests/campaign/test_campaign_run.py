@@ -14,6 +14,7 @@ import sys
 import time
 from pathlib import Path
 
+import psutil
 import pytest
 from campaign_cases import BASE
 
@@ -76,9 +77,11 @@ def resumed(tmp_path_factory):
         stderr=subprocess.STDOUT,
         start_new_session=True,
     )
+    listening = set()
     try:
         t0 = time.monotonic()
         while len(list(out.glob("cases/*/case.json"))) < KILL_AFTER:
+            listening |= _listening(proc.pid)
             assert proc.poll() is None, (tmp / "first-run.log").read_text()
             assert time.monotonic() - t0 < TIMEOUT_S, "first run too slow"
             time.sleep(0.01)
@@ -90,11 +93,33 @@ def resumed(tmp_path_factory):
         log.close()
     before = _completed(camp, out)
     run = run_campaign(camp, out, workers=2)
-    return camp, out, before, run
+    return camp, out, before, run, listening
+
+
+def _listening(pid: int) -> set[tuple[str, int]]:
+    """Listening TCP sockets of a process and its children."""
+    found = set()
+    try:
+        top = psutil.Process(pid)
+        for p in [top, *top.children(recursive=True)]:
+            for c in p.net_connections(kind="inet"):
+                if c.status == psutil.CONN_LISTEN:
+                    found.add((c.laddr.ip, c.laddr.port))
+    except psutil.Error:
+        pass  # a process ended while being looked at
+    return found
+
+
+def test_local_cluster_listens_on_loopback_only(resumed):
+    listening = resumed[4]
+    # scheduler, its HTTP server, and per worker: nanny, worker, worker HTTP server
+    assert len(listening) >= 6, listening
+    assert {ip for ip, _ in listening} == {"127.0.0.1"}
+    assert 8787 not in {port for _, port in listening}
 
 
 def test_interrupted_campaign_resumes_with_the_remaining_cases(resumed):
-    camp, out, before, run = resumed
+    camp, out, before, run, _ = resumed
     ids = [c.case_id for c in camp.cases]
     assert KILL_AFTER <= len(before) < N_CASES, "the kill came after the last case"
     assert sorted(run.skipped_completed) == sorted(before)
@@ -109,7 +134,7 @@ def test_interrupted_campaign_resumes_with_the_remaining_cases(resumed):
 
 
 def test_table_holds_parameters_status_and_the_summary_metrics(resumed):
-    camp, out, _, run = resumed
+    camp, out, _, run, _ = resumed
     rows = read_table(run.table_path)
     assert list(rows[0]) == [
         "case_id",
@@ -148,7 +173,7 @@ def test_table_holds_parameters_status_and_the_summary_metrics(resumed):
 def test_scheduler_on_loopback_gives_identical_metrics(resumed, tmp_path):
     from distributed import Client
 
-    camp, _, _, local = resumed
+    camp, _, _, local, _ = resumed
     sf = tmp_path / "scheduler.json"
     sched = subprocess.Popen(
         [

@@ -1,9 +1,9 @@
 """Running a campaign's cases in parallel with dask.distributed, resumably.
 
-By default a local cluster: worker processes with one thread each, every server bound to
-127.0.0.1 and no dashboard. With a scheduler address the cases go to that cluster instead; its
-workers must have the twin installed and see the campaign directory at the same path (each case
-writes its own results there).
+By default a local cluster: worker processes with one thread each, every server (scheduler,
+nannies, workers and their HTTP endpoints) bound to 127.0.0.1 on free ports. With a scheduler
+address the cases go to that cluster instead; its workers must have the twin installed and see
+the campaign directory at the same path (each case writes its own results there).
 
 Each case runs in its own directory ``cases/<case_id>/`` (``results.h5``, ``summary.json``) and
 ends with a ``case.json`` record (status, error, hash of the case parameters). Running again
@@ -249,7 +249,10 @@ def _client(workers: int | None, scheduler: str | None):
         processes=True,
         host="127.0.0.1",
         scheduler_port=0,
-        dashboard_address=None,
+        # the scheduler's and workers' HTTP servers (health, metrics; the dashboard needs
+        # bokeh) on loopback and a free port: None would mean the fixed port 8787
+        dashboard_address="127.0.0.1:0",
+        worker_dashboard_address="127.0.0.1:0",
         silence_logs=logging.WARNING,
     )
     client = Client(cluster)
