@@ -17,7 +17,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from twin.analysis.faults import FAULT_CASES
 from twin.errors import ParameterError, ScenarioError
+from twin.rig.safety import EVENT_KINDS
 from twin.scenario import list_scenarios, load_scenario, scenario_from_dict
 
 # a hang fails the example; validation takes milliseconds, the margin is for a loaded CI machine
@@ -164,3 +166,61 @@ def test_extreme_values_in_every_field_validate_or_run(tmp_path, name):
             if out.summary["status"] == "diverged":
                 assert out.summary["message"]
     assert statuses.get("completed", 0) > 0
+
+
+EVENT_FIELDS = {
+    "kind": st.one_of(st.sampled_from(list(EVENT_KINDS)),
+                      st.text(max_size=8)),
+    "time_s": st.one_of(st.floats(-1.0, 0.01), LEAVES),
+    "station": st.one_of(st.sampled_from(["", "ema", "ihl"]), LEAVES),
+    "sensor": st.one_of(st.sampled_from(["load_cell", "pressure_a", "pressure_b",
+                                         "dut_position"]), LEAVES),
+    "chamber": st.one_of(st.sampled_from(["a", "b"]), LEAVES),
+    "bias_n": st.one_of(st.floats(-1e7, 1e7), LEAVES),
+    "direction": st.one_of(st.sampled_from([-1.0, 1.0, 0.5]), LEAVES),
+    "orifice_diameter_m": st.one_of(st.floats(0.0, 0.1), LEAVES),
+    "duration_s": st.one_of(st.floats(0.0, 0.01), LEAVES),
+    "decay_time_s": st.one_of(st.floats(0.0, 0.1), LEAVES),
+    "speed": LEAVES,
+}  # fmt: skip
+
+
+@st.composite
+def event_lists(draw) -> Any:
+    """Random tables, or valid catalogue faults at random times (so that runs happen too), or
+    something that is not a list at all."""
+    choice = draw(st.sampled_from(["random", "valid", "not_a_list"]))
+    if choice == "not_a_list":
+        return draw(LEAVES)
+    out = []
+    for _ in range(draw(st.integers(0, 3))):
+        if choice == "valid":
+            case = draw(st.sampled_from([c for c in FAULT_CASES if not c.overrides]))
+            out.append({**case.event, "time_s": draw(st.floats(0.0, 0.004))})
+        else:
+            keys = draw(st.lists(st.sampled_from(sorted(EVENT_FIELDS)), max_size=5, unique=True))
+            out.append({k: draw(EVENT_FIELDS[k]) for k in keys})
+    return out
+
+
+@settings(
+    max_examples=120,
+    deadline=DEADLINE,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
+@given(event_lists())
+def test_random_fault_events_give_clear_errors_or_a_clean_ending(tmp_path, events):
+    """[[events]] with random kinds, fields and values: refused with a clear error, or a 3 ms
+    run (events at 0-10 ms) that ends completed, tripped or diverged."""
+    from twin.rig.simulation import create_simulation
+
+    d = copy.deepcopy(BASE["ema-safety"])
+    d["events"] = events
+    d["run"]["duration_s"] = 3e-3
+    try:
+        out = create_simulation(scenario_from_dict(d)).run(tmp_path / "run")
+    except (ScenarioError, ParameterError) as e:
+        assert str(e) and len(str(e)) < 4000
+        return
+    assert out.summary["status"] in ("completed", "tripped", "diverged"), out.summary
