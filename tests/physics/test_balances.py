@@ -15,15 +15,50 @@ MASS_TOL = 1e-6  # relative to the oil mass exchanged; measured 2e-9 (0.1 ms ste
 POWER_TOL = 1e-6  # relative to the hydraulic energy delivered; measured 4e-16
 
 
-@pytest.fixture(scope="module")
-def moving_run(tmp_path_factory):
+# "leak": an external leak of chamber A (0.3 mm orifice to atmosphere from 0.1 s, an injected
+# fault); "relief": a cross-port relief cracking at 0.5 bar, which the swinging load pressure
+# crosses many times: the balances must close with those flows counted too (supervisor off: a
+# hydraulics check). Tolerances relative to the oil mass / energy exchanged.
+VARIANTS = {
+    "plain": ({}, MASS_TOL, POWER_TOL),
+    "leak": ({
+        "events": [{"kind": "external_leak", "time_s": 0.1, "chamber": "a",
+                    "orifice_diameter_m": 3.0e-4}],
+        "safety.enabled": False,
+    }, MASS_TOL, POWER_TOL),
+    "relief": ({
+        "hydraulics.cylinder.cross_port_relief_pa": 0.5e5,
+        "safety.enabled": False,
+    }, MASS_TOL, POWER_TOL),
+    # both: the leak's onset jolts the load pressure across the relief's 0.5 bar kink in one
+    # step, and the linearly implicit step is first order there (its Jacobian is taken on the
+    # side the step starts from): one step loses 2.8e-7 kg, 2.6e-5 of the oil exchanged
+    # (measured); every other step closes to 1e-9 kg
+    "leak+relief": ({
+        "events": [{"kind": "external_leak", "time_s": 0.1, "chamber": "a",
+                    "orifice_diameter_m": 3.0e-4}],
+        "hydraulics.cylinder.cross_port_relief_pa": 0.5e5,
+        "safety.enabled": False,
+    }, 5e-5, 2e-4),
+}  # fmt: skip
+
+
+@pytest.fixture(scope="module", params=sorted(VARIANTS))
+def moving_run(tmp_path_factory, request):
     from twin.rig.simulation import Simulation
     from twin.scenario import load_scenario
 
-    sim = Simulation(load_scenario("cylinder-open-loop"))
+    over, mass_tol, power_tol = VARIANTS[request.param]
+    sim = Simulation(load_scenario("cylinder-open-loop", over))
     out = sim.run(tmp_path_factory.mktemp("balance"))
     assert out.summary["status"] == "completed"
-    return out.results
+    r = out.results
+    if "leak" in request.param:
+        assert r["load_cylinder.q_leak_ext"].max() > 1e-7  # oil leaves chamber A
+    if "relief" in request.param:
+        assert np.max(np.abs(r["load_cylinder.q_cross_relief"])) > 1e-7
+    r.attrs["mass_tol"], r.attrs["power_tol"] = mass_tol, power_tol
+    return r
 
 
 def test_piston_actually_moves_without_cavitation(moving_run):
@@ -44,10 +79,12 @@ def test_chamber_oil_mass_balance(moving_run, chamber):
     sign = 1.0 if chamber == "a" else -1.0
     q_ports = (
         r[f"load_cylinder.q_{chamber}"]
-        - sign * r["load_cylinder.q_leak_int"]
+        - sign * (r["load_cylinder.q_leak_int"] + r["load_cylinder.q_cross_relief"])
         - r[f"load_cylinder.q_relief_{chamber}"]
         - r[f"load_cylinder.q_bypass_{chamber}"]
     )
+    if chamber == "a":  # the injected external leak is on chamber A
+        q_ports = q_ports - r["load_cylinder.q_leak_ext"]
     rho = oil_density(pr, rho0, beta, pref)
     mass = rho * vol
     # row k holds the flows of the step (k-1 -> k) at p_k: right-endpoint rule
@@ -56,7 +93,7 @@ def test_chamber_oil_mass_balance(moving_run, chamber):
     exchanged = np.sum(np.abs(rho[1:] * q_ports[1:]) * dt)
     rel_err = np.max(np.abs(stored - inflow)) / exchanged
     print(f"chamber {chamber}: oil exchanged {exchanged:.4g} kg, max rel. mass error {rel_err:.3g}")
-    assert rel_err < MASS_TOL
+    assert rel_err < r.attrs["mass_tol"]
 
 
 def test_power_balance_and_losses_non_negative(moving_run):
@@ -72,6 +109,7 @@ def test_power_balance_and_losses_non_negative(moving_run):
         + r["load_cylinder.q_bypass_a"]
         + r["load_cylinder.q_bypass_b"]
     )
+    p_in = p_in - p.oil.atmospheric_pressure_pa * r["load_cylinder.q_leak_ext"]
     p_mech = r["load_cylinder.force_hyd"] * r["load_cylinder.v_rod"]
     losses = r["load_cylinder.loss_valve"] + r["load_cylinder.loss_other"]
     assert losses.min() >= 0.0
@@ -85,5 +123,5 @@ def test_power_balance_and_losses_non_negative(moving_run):
     rel = np.abs(np.sum(residual) * dt) / delivered
     peak = np.max(np.abs(residual)) / np.max(np.abs(p_in))
     print(f"energy delivered {delivered:.4g} J, integrated residual {rel:.3g}, peak {peak:.3g}")
-    assert rel < POWER_TOL
-    assert peak < 10 * POWER_TOL
+    assert rel < r.attrs["power_tol"]
+    assert peak < 10 * r.attrs["power_tol"]
