@@ -15,6 +15,22 @@ from twin.results import Results, load_results, read_summary
 __all__ = ["plot_run"]
 
 
+def _mark_trips(axes, summ: dict, station: str, scale: float = 1.0) -> None:
+    """Vertical lines at the supervisor's trips (red) and resets (green) of ``station``."""
+    for e in summ.get("trips", []):
+        if e.get("station") != station or e["event"] not in ("trip", "reset"):
+            continue
+        trip = e["event"] == "trip"
+        for n, a in enumerate(axes):
+            a.axvline(
+                e["time_s"] * scale,
+                color="r" if trip else "g",
+                lw=1,
+                ls=":",
+                label=(f"trip: {e['cause']}" if trip else "reset") if n == 0 else None,
+            )
+
+
 def plot_mission(run_dir: Path) -> list[Path]:
     """Mission figures: one per station (force reference against measured force, position
     command against measured position) and one of the flight."""
@@ -35,6 +51,7 @@ def plot_mission(run_dir: Path) -> list[Path]:
         ax[1].set_ylabel("DUT position [mm]")
         ax[1].set_xlabel("time [s]")
         ax[1].legend(loc="best")
+        _mark_trips(ax, summ, prefix)
         kind = "EMA" if part == "ema_station" else "SHA"
         ax[0].set_title(f"{summ.get('scenario', '')}: station {prefix} ({kind}, {surf})")
         for a in ax:
@@ -123,6 +140,10 @@ def plot_run(run_dir: str | Path, out: str | Path | None = None) -> Path:
         ax[0].plot(t_ms, res[f"{st}.force_ref"] / 1e3, "k--", lw=1, label="reference")
         ax[0].plot(t_ms, res[f"{st}.force_meas"] / 1e3, label="load cell")
         ax[0].plot(t_ms, res[f"{st}.force_hyd"] / 1e3, lw=0.8, alpha=0.7, label="pressure force")
+        if summ.get("scenario_parameters", {}).get("events"):
+            # injected faults: what the controller saw can differ from the force
+            ax[0].plot(t_ms, res[f"{st}.force_lc_meas"] / 1e3, lw=0.8, ls="-.",
+                       label="load-cell sensor output")  # fmt: skip
     ax[0].set_ylabel("force [kN]")
     ax[0].legend(loc="best")
     ax[1].plot(t_ms, res[f"{st}.valve_cmd"] * 100, label="command")
@@ -145,6 +166,9 @@ def plot_run(run_dir: str | Path, out: str | Path | None = None) -> Path:
         ax[4].plot(t_ms, res[f"{st}.dut_v"] * 1e3, lw=0.8, label="DUT speed [mm/s]")
         ax[4].set_ylabel("DUT")
         ax[4].legend(loc="best", fontsize=8)
+    _mark_trips(ax, summ, st, scale=1e3)
+    if any(e.get("station") == st for e in summ.get("trips", [])):
+        ax[0].legend(loc="best", fontsize=8)
     ax[-1].set_xlabel("time [ms]")
     ax[0].set_title(f"{summ.get('scenario', '')}: {summ.get('status', '')}")
     for a in ax:
