@@ -183,3 +183,18 @@ def test_bad_safety_limits_are_named():
         twin.load_scenario("ema-safety", {"safety.dut_position_min_m": 0.05})
     with pytest.raises(ScenarioError, match=r"safety\.supply_pressure_min_fraction"):
         twin.load_scenario("ema-safety", {"safety.supply_pressure_min_fraction": 1.5})
+
+
+def test_dut_driven_beyond_its_position_limit_trips(tmp_path):
+    """The EMA commanded to 48 mm (inside its 50 mm stroke, beyond the 45 mm limit): the trip
+    comes when the measured position crosses 45 mm, and the DUT is then unloaded."""
+    out = twin.run("ema-dut-step-ff", {"dut.command.position_m": [0.0, 0.048],
+                                       "run.duration_s": 0.4}, tmp_path)  # fmt: skip
+    s = out.summary
+    assert s["status"] == "tripped", s["message"]
+    first = s["trips"][0]
+    assert (first["cause"], first["sensor"]) == ("dut_position", "dut_position")
+    assert first["value"] > 0.045 and first["limit"] == 0.045
+    r = out.results
+    k = np.searchsorted(r.time, first["time_s"])
+    assert r["ema.dut_x_meas"][k - 1] <= 0.045 < r["ema.dut_x_meas"][k]
