@@ -154,6 +154,8 @@ def test_distribution_statistics(dist, check):
             r"a metric is listed twice",
         ),
         (('"metrics.steps.0.overshoot_pct"]', '"status"]'), r"'status' is a column of the"),
+        (('name = "t"', 'name = "a/b"'), r"campaign\.name = 'a/b': letters, digits"),
+        (("[campaign]", "link = 3\n[campaign]"), r"campaign\.toml: link must be a table"),
     ],
     ids=[
         "top-key",
@@ -175,6 +177,8 @@ def test_distribution_statistics(dist, check):
         "seed",
         "metric-twice",
         "metric-column",
+        "name",
+        "not-a-table",
     ],
 )
 def test_bad_campaign_file(write_campaign, patch, match):

@@ -39,6 +39,7 @@ import hashlib
 import itertools
 import json
 import math
+import re
 import tomllib
 import zlib
 from dataclasses import dataclass, field
@@ -415,6 +416,11 @@ def load_campaign(path: str | Path) -> Campaign:
     for k, v in (("name", name), ("description", desc), ("scenario", scen)):
         if not isinstance(v, str) or (k != "description" and not v):
             raise CampaignError(f"campaign.{k} = {v!r}: must be a non-empty string")
+    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
+        raise CampaignError(
+            f"campaign.name = {name!r}: letters, digits, '_', '.' and '-' only (it names the "
+            "campaign directory)"
+        )
     seed = head.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise CampaignError(f"campaign.seed = {seed!r}: must be an integer >= 0")
@@ -449,13 +455,13 @@ def load_campaign(path: str | Path) -> Campaign:
         raise CampaignError(f"campaign.scenario = {scen!r}: {e}") from None
     known = scenario_keys(base)
 
+    for tbl in ("set", "grid", "montecarlo", "link"):
+        if not isinstance(data.get(tbl, {}), dict):
+            raise CampaignError(f"{path.name}: {tbl} must be a table")
     fixed = _flatten(data.get("set", {}), "", lambda v: False)
     grid_raw = _flatten(data.get("grid", {}), "", lambda v: "values" in v)
     mc_raw = _flatten(data.get("montecarlo", {}), "", lambda v: "distribution" in v)
     links = _flatten(data.get("link", {}), "", lambda v: False)
-    for tbl in ("set", "grid", "montecarlo", "link"):
-        if not isinstance(data.get(tbl, {}), dict):
-            raise CampaignError(f"{path.name}: [{tbl}] must be a table")
 
     units: dict[str, str] = {}
     seen: dict[str, str] = {}
@@ -465,6 +471,9 @@ def load_campaign(path: str | Path) -> Campaign:
                 raise CampaignError(f"{key!r} is in both [{seen[key]}] and [{tbl}]")
             seen[key] = tbl
             units[key] = _check_key(key, known, f"[{tbl}]", base.name)
+    for m in metrics:
+        if m in seen:
+            raise CampaignError(f"campaign.metrics: {m!r} is a scenario key of [{seen[m]}]")
 
     grid: dict[str, list[Any]] = {}
     sources: dict[str, str] = {}
