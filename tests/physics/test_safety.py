@@ -198,3 +198,26 @@ def test_dut_driven_beyond_its_position_limit_trips(tmp_path):
     r = out.results
     k = np.searchsorted(r.time, first["time_s"])
     assert r["ema.dut_x_meas"][k - 1] <= 0.045 < r["ema.dut_x_meas"][k]
+
+
+@pytest.mark.parametrize(("switching_s", "limiter_pa", "overloaded"), [
+    (0.0, 0.0, False),     # an instantaneous by-pass alone would do
+    (0.01, 0.0, True),     # the 10 ms by-pass alone does not: the force runs on while it opens
+    (0.01, 165.0e5, False),  # the cross-port limiter holds it
+])  # fmt: skip
+def test_hard_over_needs_the_force_limiter_behind_a_real_bypass(
+    tmp_path, switching_s, limiter_pa, overloaded
+):
+    """Why the stations carry cross-port relief valves: a hard-over against the locked DUT
+    raises the force by about 17 kN/ms; the supervisor trips at 30 kN within 2 ms, but a by-pass
+    that takes 10 ms to open lets the force reach 53 kN (measured) without the limiter."""
+    import dataclasses
+
+    case = next(c for c in FAULT_CASES if c.name == "servo-valve hard-over")
+    case = dataclasses.replace(case, overrides={
+        "hydraulics.bypass.switching_time_s": switching_s,
+        "hydraulics.cylinder.cross_port_relief_pa": limiter_pa,
+    })  # fmt: skip
+    row = run_fault_case(case, out_dir=tmp_path)
+    assert row["cause"] == "force_limit" and row["trip_delay_s"] <= 0.0025
+    assert (row["peak_dut_force_n"] > row["dut_force_limit_n"]) == overloaded, row
