@@ -86,10 +86,13 @@ def format_summary(summary: dict) -> str:
     for e in summary.get("trips", []):
         if e["event"] == "trip":
             sensor = f" ({e['sensor']})" if e["sensor"] else ""
+            value = (
+                "" if e["cause"] == "estop"
+                else f", value {_fmt(e['value'])} vs limit {_fmt(e['limit'])}"
+            )  # fmt: skip
             lines.append(
-                f"trip       t = {e['time_s']:.6g} s  {e['station']}: {e['cause']}{sensor}, "
-                f"value {_fmt(e['value'])} vs limit {_fmt(e['limit'])}, DUT force "
-                f"{e['dut_force_n'] / 1e3:.3g} kN"
+                f"trip       t = {e['time_s']:.6g} s  {e['station']}: {e['cause']}{sensor}{value}, "
+                f"DUT force {e['dut_force_n'] / 1e3:.3g} kN"
             )
         elif e["event"] == "reset":
             lines.append(f"reset      t = {e['time_s']:.6g} s  {e['station']}: re-armed")
