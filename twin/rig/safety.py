@@ -225,8 +225,8 @@ class SafetyParams(ParamSet):
     valve_monitor_trip: float = param(
         0.1,
         "1",
-        "assumed: servo-valve monitor (spool LVDT, e.g. Moog D765 family) trips when the spool "
-        "departs from its command by 10 % of rated opening",
+        "[AL] 3.3: the Moog valve has electronic feedback (a spool position signal); assumed: "
+        "the monitor trips when the spool departs from its command by 10 % of rated opening",
         gt=0.0,
         le=2.0,
     )
