@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from campaign_cases import BASE
 
-from twin.campaign import CampaignError, load_campaign
+from twin.campaign import CampaignError, load_campaign, run_campaign
 from twin.campaign.spec import Distribution, scenario_keys
 from twin.cli import main
 from twin.scenario import load_scenario
@@ -203,6 +203,16 @@ def test_cli_bad_campaign_exits_2_before_any_case(write_campaign, tmp_path, caps
     assert main(["campaign", "run", str(bad), "--out", str(out), "--workers", "1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: [grid]: unknown scenario key")
+    assert not out.exists()
+
+
+def test_bad_scheduler_address_before_any_case(write_campaign, tmp_path):
+    camp = load_campaign(write_campaign(BASE))
+    out = tmp_path / "out"
+    with pytest.raises(CampaignError, match=r"--scheduler 'nonsense': not an address like tcp"):
+        run_campaign(camp, out, scheduler="nonsense")
+    with pytest.raises(CampaignError, match=r"--workers sets the local cluster"):
+        run_campaign(camp, out, scheduler="tcp://127.0.0.1:8786", workers=2)
     assert not out.exists()
 
 

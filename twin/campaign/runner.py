@@ -232,7 +232,7 @@ def _client(workers: int | None, scheduler: str | None):
     if scheduler:
         try:
             client = Client(scheduler, timeout="10s")
-        except (OSError, TimeoutError) as e:
+        except (OSError, TimeoutError, ValueError) as e:
             raise CampaignError(f"--scheduler {scheduler!r}: cannot connect ({e})") from None
         try:
             client.wait_for_workers(1, timeout=60)
@@ -309,6 +309,15 @@ def run_campaign(
             "--workers sets the local cluster; with --scheduler the cluster's "
             "own workers run the cases"
         )
+    if scheduler:
+        from distributed.comm.addressing import parse_address, parse_host_port
+
+        try:
+            parse_host_port(parse_address(scheduler)[1])
+        except ValueError as e:
+            raise CampaignError(
+                f"--scheduler {scheduler!r}: not an address like tcp://HOST:PORT ({e})"
+            ) from None
     t_start = time.perf_counter()
     out = Path(out_dir)
     (out / "cases").mkdir(parents=True, exist_ok=True)
