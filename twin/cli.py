@@ -7,6 +7,7 @@ a run that diverges prints what went unstable and when, keeps its results and ex
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -439,6 +440,11 @@ def main(argv: list[str] | None = None) -> int:
     except TwinError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # the output went to a pipe that closed early (twin ... | head): not an error of ours
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":
