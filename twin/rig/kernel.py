@@ -65,11 +65,13 @@ from twin.hydraulics.circuit import (
     D_QRELB,
     D_QS,
     D_QT,
+    D_UDEL,
     D_VA,
     D_VB,
     H_AA,
     H_AB,
     H_PATM,
+    H_SLIM,
     H_XMODEL,
     S_BPO,
     S_PA,
@@ -316,7 +318,8 @@ def _supervise(pk, i, k, qpos, dt, dtc):
     sp = pk.sp[i]
     meas = pk.meas[i]
     f_true = -sp[SP_LC_K] * qpos[pk.ids[i, I_LC_QPOS]]
-    supervise(pk, i, k, dt, dtc, sp[SP_R], -f_true / sp[SP_R], meas[M_FLC], meas[M_PA],
+    supervise(pk.svp[i], pk.svs[i], pk.hs[i], pk.hp[i, H_SLIM], pk.diag[i, D_UDEL], pk.trips,
+              pk.evs, i, k, dt, dtc, sp[SP_R], -f_true / sp[SP_R], meas[M_FLC], meas[M_PA],
               meas[M_PB], meas[M_X], meas[M_FP], pk.fref[i] - meas[M_FFB])  # fmt: skip
 
 

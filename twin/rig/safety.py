@@ -64,8 +64,6 @@ import numpy as np
 
 from twin.errors import ScenarioError
 from twin.hydraulics.circuit import (
-    D_UDEL,
-    H_SLIM,
     S_BYPASS,
     S_LEAK_A,
     S_LEAK_B,
@@ -468,7 +466,7 @@ def apply_event(pk, e, ns):
                 for s in range(N_SEN):
                     pk.svs[i, VS_STUCK_T + s] = 0.0
                 pk.hs[i, S_BYPASS] = 1.0
-                _log(pk, i, e[EV_TICK], LOG_RESET, T_NONE, 0.0, 0.0, 0.0, -1)
+                _log(pk.trips, pk.evs, i, e[EV_TICK], LOG_RESET, T_NONE, 0.0, 0.0, 0.0, -1)
 
 
 @numba.njit(cache=True)
@@ -481,10 +479,10 @@ def overrun_start(pk, e, k, ns):
 
 
 @numba.njit(cache=True)
-def _log(pk, i, tick, kind, cause, dut_force, value, limit, sensor):
-    n = pk.evs[ES_NLOG]
-    if n < pk.trips.shape[0]:
-        row = pk.trips[n]
+def _log(trips, evs, i, tick, kind, cause, dut_force, value, limit, sensor):
+    n = evs[ES_NLOG]
+    if n < trips.shape[0]:
+        row = trips[n]
         row[0] = tick
         row[1] = i
         row[2] = cause
@@ -493,27 +491,27 @@ def _log(pk, i, tick, kind, cause, dut_force, value, limit, sensor):
         row[5] = limit
         row[6] = kind
         row[7] = sensor
-    pk.evs[ES_NLOG] = n + 1
+    evs[ES_NLOG] = n + 1
 
 
 @numba.njit(cache=True)
-def _trip(pk, i, k, cause, dut_force, value, limit, sensor):
-    pk.svs[i, VS_CAUSE] = cause
-    pk.svs[i, VS_TRIP_T] = k
-    pk.hs[i, S_BYPASS] = 0.0
-    _log(pk, i, k, LOG_TRIP, cause, dut_force, value, limit, sensor)
+def _trip(svs, hs, trips, evs, i, k, cause, dut_force, value, limit, sensor):
+    svs[VS_CAUSE] = cause
+    svs[VS_TRIP_T] = k
+    hs[S_BYPASS] = 0.0
+    _log(trips, evs, i, k, LOG_TRIP, cause, dut_force, value, limit, sensor)
 
 
 @numba.njit(cache=True)
-def supervise(pk, i, k, dt, dtc, ratio, dut_force_true, f_lc_m, pa_m, pb_m, x_m, f_p, err):
-    """One supervisor tick of station ``i`` at physics step ``k`` (a control tick). Returns
-    the trip cause (0 = armed)."""
-    svp = pk.svp[i]
-    svs = pk.svs[i]
+def supervise(svp, svs, hs, slim, u_in, trips, evs, i, k, dt, dtc, ratio, dut_force_true,
+              f_lc_m, pa_m, pb_m, x_m, f_p, err):  # fmt: skip
+    """One supervisor tick of station ``i`` at physics step ``k`` (a control tick): its limits
+    ``svp``, state ``svs``, load-circuit state ``hs``, spool limit and the valve's delayed
+    command ``u_in``, the trip log. Returns the trip cause (0 = armed)."""
     if svp[VP_ON] < 0.5 or svs[VS_CAUSE] != T_NONE:
         return int(svs[VS_CAUSE])
     if svs[VS_ESTOP] > 0.5:
-        _trip(pk, i, k, T_ESTOP, dut_force_true, 1.0, 0.0, -1)
+        _trip(svs, hs, trips, evs, i, k, T_ESTOP, dut_force_true, 1.0, 0.0, -1)
         return T_ESTOP
     # sensor validity: finite, in range, not stuck
     outs = (f_lc_m, pa_m, pb_m, x_m)
@@ -525,7 +523,7 @@ def supervise(pk, i, k, dt, dtc, ratio, dut_force_true, f_lc_m, pa_m, pb_m, x_m,
         if s == SEN_X and svp[VP_X_ON] < 0.5:
             continue
         if not math.isfinite(y):
-            _trip(pk, i, k, T_NAN, dut_force_true, y, 0.0, s)
+            _trip(svs, hs, trips, evs, i, k, T_NAN, dut_force_true, y, 0.0, s)
             return T_NAN
         if s == SEN_LC:
             bad = abs(y) > lc * (1.0 + mg)
@@ -537,13 +535,13 @@ def supervise(pk, i, k, dt, dtc, ratio, dut_force_true, f_lc_m, pa_m, pb_m, x_m,
             bad = False
             lim = 0.0
         if bad:
-            _trip(pk, i, k, T_RANGE, dut_force_true, y, lim, s)
+            _trip(svs, hs, trips, evs, i, k, T_RANGE, dut_force_true, y, lim, s)
             return T_RANGE
         if svp[VP_STUCK_ON + s] > 0.5:
             if y == svs[VS_LAST + s]:
                 svs[VS_STUCK_T + s] += dtc
                 if svs[VS_STUCK_T + s] >= svp[VP_STUCK_T]:
-                    _trip(pk, i, k, T_STUCK, dut_force_true, y, svp[VP_STUCK_T], s)
+                    _trip(svs, hs, trips, evs, i, k, T_STUCK, dut_force_true, y, svp[VP_STUCK_T], s)
                     return T_STUCK
             else:
                 svs[VS_STUCK_T + s] = 0.0
@@ -553,48 +551,47 @@ def supervise(pk, i, k, dt, dtc, ratio, dut_force_true, f_lc_m, pa_m, pb_m, x_m,
     if dis > svp[VP_DIS]:
         svs[VS_DIS_T] += dtc
         if svs[VS_DIS_T] >= svp[VP_DIS_T]:
-            _trip(pk, i, k, T_DISAGREE, dut_force_true, dis, svp[VP_DIS], -1)
+            _trip(svs, hs, trips, evs, i, k, T_DISAGREE, dut_force_true, dis, svp[VP_DIS], -1)
             return T_DISAGREE
     else:
         svs[VS_DIS_T] = 0.0
     # force on the DUT, from either force measurement
     f_dut = max(abs(f_lc_m), abs(f_p)) / ratio
     if f_dut > svp[VP_DUT_TRIP]:
-        _trip(pk, i, k, T_FORCE, dut_force_true, f_dut, svp[VP_DUT_TRIP], -1)
+        _trip(svs, hs, trips, evs, i, k, T_FORCE, dut_force_true, f_dut, svp[VP_DUT_TRIP], -1)
         return T_FORCE
     if svp[VP_ERR_ON] > 0.5:
         if abs(err) > svp[VP_ERR]:
             svs[VS_ERR_T] += dtc
             if svs[VS_ERR_T] >= svp[VP_ERR_T]:
-                _trip(pk, i, k, T_ERROR, dut_force_true, abs(err), svp[VP_ERR], -1)
+                _trip(svs, hs, trips, evs, i, k, T_ERROR, dut_force_true, abs(err), svp[VP_ERR], -1)
                 return T_ERROR
         else:
             svs[VS_ERR_T] = 0.0
     if svp[VP_X_ON] > 0.5 and (x_m < svp[VP_XMIN] or x_m > svp[VP_XMAX]):
-        _trip(pk, i, k, T_POSITION, dut_force_true, x_m,
+        _trip(svs, hs, trips, evs, i, k, T_POSITION, dut_force_true, x_m,
               svp[VP_XMIN] if x_m < svp[VP_XMIN] else svp[VP_XMAX], SEN_X)  # fmt: skip
         return T_POSITION
-    ps = pk.hs[i, S_PS]
+    ps = hs[S_PS]
     if ps < svp[VP_SUP_MIN]:
         svs[VS_SUP_T] += dtc
         if svs[VS_SUP_T] >= svp[VP_SUP_T]:
-            _trip(pk, i, k, T_SUPPLY, dut_force_true, ps, svp[VP_SUP_MIN], -1)
+            _trip(svs, hs, trips, evs, i, k, T_SUPPLY, dut_force_true, ps, svp[VP_SUP_MIN], -1)
             return T_SUPPLY
     else:
         svs[VS_SUP_T] = 0.0
     # valve monitor: spool against the command it was given (after delay and hysteresis)
-    slim = pk.hp[i, H_SLIM]
-    u_in = min(max(pk.diag[i, D_UDEL], -slim), slim)
-    dev = abs(pk.hs[i, S_X] - u_in)
+    u_in = min(max(u_in, -slim), slim)
+    dev = abs(hs[S_X] - u_in)
     if dev > svp[VP_VM]:
         svs[VS_VM_T] += dtc
         if svs[VS_VM_T] >= svp[VP_VM_T]:
-            _trip(pk, i, k, T_VALVE, dut_force_true, dev, svp[VP_VM], -1)
+            _trip(svs, hs, trips, evs, i, k, T_VALVE, dut_force_true, dev, svp[VP_VM], -1)
             return T_VALVE
     else:
         svs[VS_VM_T] = 0.0
     if (k - svs[VS_LAST_CTRL]) * dt > svp[VP_WD_T] + 0.5 * dt:
-        _trip(pk, i, k, T_WATCHDOG, dut_force_true, (k - svs[VS_LAST_CTRL]) * dt,
+        _trip(svs, hs, trips, evs, i, k, T_WATCHDOG, dut_force_true, (k - svs[VS_LAST_CTRL]) * dt,
               svp[VP_WD_T], -1)  # fmt: skip
         return T_WATCHDOG
     return T_NONE
