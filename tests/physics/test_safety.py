@@ -221,3 +221,12 @@ def test_hard_over_needs_the_force_limiter_behind_a_real_bypass(
     row = run_fault_case(case, out_dir=tmp_path)
     assert row["cause"] == "force_limit" and row["trip_delay_s"] <= 0.0025
     assert (row["peak_dut_force_n"] > row["dut_force_limit_n"]) == overloaded, row
+
+
+def test_results_file_carries_the_status_and_trip_log(tmp_path):
+    import json
+
+    out = twin.run("ema-safety", {}, tmp_path)
+    attrs = twin.load_results(tmp_path).attrs
+    assert attrs["status"] == "tripped"
+    assert json.loads(attrs["trips"]) == out.summary["trips"]

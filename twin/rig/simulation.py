@@ -8,12 +8,14 @@ logged rows stream to ``results.h5`` and the run is checked for divergence and M
 
 from __future__ import annotations
 
+import json
 import platform
 import time as _time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import h5py
 import mujoco
 import numpy as np
 
@@ -338,6 +340,10 @@ class Simulation:
             "scenario_parameters": sc.to_dict(),
         }
         summary["safety"] = self._dut_force_summary(out)
+        # the results file carries how the run ended and the trip log too (self-contained)
+        with h5py.File(out / "results.h5", "a", libver="latest") as f:
+            f.attrs["status"] = status
+            f.attrs["trips"] = json.dumps(self.trip_log)
         write_summary(out / "summary.json", summary)
         if status in ("completed", "tripped"):
             # a tripped run is judged on what came before its first trip
