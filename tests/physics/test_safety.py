@@ -230,3 +230,8 @@ def test_results_file_carries_the_status_and_trip_log(tmp_path):
     attrs = twin.load_results(tmp_path).attrs
     assert attrs["status"] == "tripped"
     assert json.loads(attrs["trips"]) == out.summary["trips"]
+
+
+def test_events_on_the_control_loader_are_refused_not_ignored():
+    with pytest.raises(ScenarioError, match="control loader"):
+        twin.load_scenario("stick-low-damping", {"events": [{"kind": "estop", "time_s": 0.1}]})

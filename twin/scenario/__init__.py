@@ -500,6 +500,11 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario
         if not isinstance(evs, list):
             raise ScenarioError(f"events must be an array of tables ([[events]]), got {evs!r}")
         kw["events"] = tuple(_build(EventParams, e, f"events[{n}]") for n, e in enumerate(evs))
+        if kw["events"] and data["kind"] == "stick":
+            raise ScenarioError(
+                "events: the control loader (kind = 'stick') has no rig supervisor or fault "
+                "injection; events apply to the air-load stations"
+            )
     if "surfaces" in data:
         surf = data["surfaces"]
         if not isinstance(surf, dict):
