@@ -235,3 +235,5 @@ def test_results_file_carries_the_status_and_trip_log(tmp_path):
 def test_events_on_the_control_loader_are_refused_not_ignored():
     with pytest.raises(ScenarioError, match="control loader"):
         twin.load_scenario("stick-low-damping", {"events": [{"kind": "estop", "time_s": 0.1}]})
+    with pytest.raises(ScenarioError, match="control loader"):
+        twin.load_scenario("stick-low-damping", {"safety.enabled": False})

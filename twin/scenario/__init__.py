@@ -495,6 +495,11 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario
                      ("loader_flight", LoaderFlightParams)):  # fmt: skip
         if sec in data:
             kw[sec] = _build(cls, data[sec], sec)
+    if "safety" in data and data["kind"] == "stick":
+        raise ScenarioError(
+            "safety: the control loader (kind = 'stick') has no rig supervisor; [safety] applies "
+            "to the air-load stations"
+        )
     if "events" in data:
         evs = data["events"]
         if not isinstance(evs, list):
