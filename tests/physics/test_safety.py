@@ -237,3 +237,19 @@ def test_events_on_the_control_loader_are_refused_not_ignored():
         twin.load_scenario("stick-low-damping", {"events": [{"kind": "estop", "time_s": 0.1}]})
     with pytest.raises(ScenarioError, match="control loader"):
         twin.load_scenario("stick-low-damping", {"safety.enabled": False})
+
+
+def test_trips_fall_on_control_ticks_and_converge_with_the_physics_step(tmp_path):
+    """Physics at 50 us, controller and supervisor at 10 kHz: the trip falls on a control
+    tick, and the drop-out's trip delay and peak DUT force move by less than one control tick
+    and 2 % from the 0.1 ms run."""
+    import dataclasses
+
+    case = FAULT_CASES[0]
+    coarse = run_fault_case(case, out_dir=tmp_path / "coarse")
+    fine_case = dataclasses.replace(case, overrides={"run.physics_dt_s": 5.0e-5})
+    fine = run_fault_case(fine_case, out_dir=tmp_path / "fine")
+    t_trip = FAULT_TIME_S + fine["trip_delay_s"]
+    assert t_trip / 1.0e-4 == pytest.approx(round(t_trip / 1.0e-4), abs=1e-6)
+    assert abs(fine["trip_delay_s"] - coarse["trip_delay_s"]) <= 1.0e-4 + 1e-12
+    assert fine["peak_dut_force_n"] == pytest.approx(coarse["peak_dut_force_n"], rel=0.02)
