@@ -230,6 +230,9 @@ def test_results_file_carries_the_status_and_trip_log(tmp_path):
     attrs = twin.load_results(tmp_path).attrs
     assert attrs["status"] == "tripped"
     assert json.loads(attrs["trips"]) == out.summary["trips"]
+    # and, streamed as they happen, trips.jsonl (what survives a SIGKILL)
+    lines = (tmp_path / "trips.jsonl").read_text().splitlines()
+    assert [json.loads(x) for x in lines] == out.summary["trips"]
 
 
 def test_events_on_the_control_loader_are_refused_not_ignored():

@@ -107,3 +107,22 @@ def test_lazy_results_read_the_same_data_as_eager(killed):
         np.testing.assert_array_equal(lazy[key], eager[key])
     with pytest.raises(twin.TwinError, match="no channel"):
         lazy["ema.nonexistent"]
+
+
+def test_trips_of_a_killed_run_are_on_disk(tmp_path):
+    """A trip streams to ``trips.jsonl`` when it happens: a run killed later still has it."""
+    import json
+
+    out = tmp_path / "tripped"
+    cmd = [sys.executable, "-m", "twin", "run", SCENARIO, "--out", str(out),
+           "--set", "run.duration_s=600.0", "--set", f"run.chunk_s={CHUNK_S}",
+           "--set", 'events=[{kind="estop", time_s=0.02}]']  # fmt: skip
+    with open(tmp_path / "tripped.stderr", "wb") as err:
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err)
+    _wait_for_rows(out, proc, 5000)  # 0.5 s simulated: well past the trip at 0.02 s
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=30)
+    lines = (out / "trips.jsonl").read_text().splitlines()
+    trips = [json.loads(x) for x in lines]
+    assert [(e["event"], e["cause"], e["time_s"]) for e in trips] == [("trip", "estop", 0.02)]
+    assert not (out / "summary.json").exists() or read_summary(out)["status"] != "completed"

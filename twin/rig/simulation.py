@@ -9,6 +9,7 @@ logged rows stream to ``results.h5`` and the run is checked for divergence and M
 from __future__ import annotations
 
 import json
+import os
 import platform
 import time as _time
 from dataclasses import dataclass
@@ -262,6 +263,9 @@ class Simulation:
         self.trip_log: list[dict[str, Any]] = []
         self._trips_read = 0
         self._log_full = False
+        # trips also stream to a line-per-entry file as they happen (survives a SIGKILL)
+        self._trips_file = out / "trips.jsonl"
+        self._trips_file.write_text("")
         # load (or compile) the kernel before the clock starts: zero ticks
         self.advance(np.zeros((1, len(self.station_names), 6)), 0, log_buf)
         t_reached = 0.0
@@ -372,7 +376,18 @@ class Simulation:
         }
 
     def _collect_trips(self) -> None:
-        """Move the compiled loop's new trip-log rows into :attr:`trip_log` (dicts)."""
+        """Move the compiled loop's new trip-log rows into :attr:`trip_log` (dicts) and append
+        them to ``trips.jsonl``."""
+        before = len(self.trip_log)
+        self._read_trip_rows()
+        if len(self.trip_log) > before:
+            with open(self._trips_file, "a") as f:
+                for e in self.trip_log[before:]:
+                    f.write(json.dumps(e) + "\n")
+                f.flush()
+                os.fsync(f.fileno())
+
+    def _read_trip_rows(self) -> None:
         n = int(self.pk.evs[ES_NLOG])
         for r in self.pk.trips[self._trips_read : min(n, MAX_LOG)]:
             sensor = int(r[7])
