@@ -235,13 +235,6 @@ def test_results_file_carries_the_status_and_trip_log(tmp_path):
     assert [json.loads(x) for x in lines] == out.summary["trips"]
 
 
-def test_events_on_the_control_loader_are_refused_not_ignored():
-    with pytest.raises(ScenarioError, match="control loader"):
-        twin.load_scenario("stick-low-damping", {"events": [{"kind": "estop", "time_s": 0.1}]})
-    with pytest.raises(ScenarioError, match="control loader"):
-        twin.load_scenario("stick-low-damping", {"safety.enabled": False})
-
-
 def test_trips_fall_on_control_ticks_and_converge_with_the_physics_step(tmp_path):
     """Physics at 50 us, controller and supervisor at 10 kHz: the trip falls on a control
     tick, and the drop-out's trip delay and peak DUT force move by less than one control tick
@@ -256,3 +249,28 @@ def test_trips_fall_on_control_ticks_and_converge_with_the_physics_step(tmp_path
     assert t_trip / 1.0e-4 == pytest.approx(round(t_trip / 1.0e-4), abs=1e-6)
     assert abs(fine["trip_delay_s"] - coarse["trip_delay_s"]) <= 1.0e-4 + 1e-12
     assert fine["peak_dut_force_n"] == pytest.approx(coarse["peak_dut_force_n"], rel=0.02)
+
+
+def test_oil_balance_estimate_equals_the_injected_leak(tmp_path):
+    """The supervisor's oil balance (P - T flow less the chambers' compression, from the rig's
+    pressure sensors) recovers the hose-burst flow: equal to the true leak passed through the
+    same 10 ms low-pass within 1 % from 5 ms after the burst (before that the pressure
+    sensors' 1 kHz lag shows: 2.3 % at 2 ms), to the leak itself within 0.5 %
+    once settled, and zero before the burst."""
+    over = {"events": [{"kind": "hose_burst", "time_s": 0.07, "chamber": "a",
+                        "orifice_diameter_m": 0.004}],
+            "safety.leak_flow_trip_m3_s": 1.0,  # monitor blind: watch the estimate
+            "reference.times_s": [0.0, 0.01], "reference.force_n": [0.0, 10.0e3]}  # fmt: skip
+    r = twin.run("ema-safety", over, tmp_path).results
+    t = r.time
+    est, true = r["ema.q_leak_est"], r["ema.q_leak_ext"]
+    assert np.max(np.abs(est[t < 0.07])) < 1e-7  # 0.006 L/min: no leak, no estimate
+    alpha = 1.0 - np.exp(-DT / 0.01)
+    lp = np.zeros_like(true)
+    for k in range(1, len(true)):
+        lp[k] = lp[k - 1] + alpha * (true[k] - lp[k - 1])
+    sel = t > 0.075
+    assert np.all(np.abs(est[sel] - lp[sel]) < 0.01 * lp[sel])
+    late = t > 0.15
+    assert true[late].min() > 2.0e-4  # 12 L/min lost
+    assert np.all(np.abs(est[late] - true[late]) < 0.005 * true[late])

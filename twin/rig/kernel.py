@@ -65,13 +65,11 @@ from twin.hydraulics.circuit import (
     D_QRELB,
     D_QS,
     D_QT,
-    D_UDEL,
     D_VA,
     D_VB,
     H_AA,
     H_AB,
     H_PATM,
-    H_SLIM,
     H_XMODEL,
     S_BPO,
     S_PA,
@@ -95,6 +93,7 @@ from twin.rig.safety import (
     FL_OVERRUN_UNTIL,
     VS_CAUSE,
     VS_LAST_CTRL,
+    VS_LEAK_Q,
     apply_event,
     apply_sensor_fault,
     overrun_start,
@@ -171,6 +170,7 @@ STATION_CHANNELS = (
     ("bypass_opening", "1", "by-pass valve opening: 0 closed (energised), 1 open"),
     ("q_leak_ext", "m^3/s", "external leakage of both chambers to atmosphere (injected faults)"),
     ("q_cross_relief", "m^3/s", "cross-port relief (force limiter) flow A -> B"),
+    ("q_leak_est", "m^3/s", "rig supervisor's oil-balance leak estimate (low-passed)"),
 )
 N_CH = len(STATION_CHANNELS)
 (
@@ -178,7 +178,7 @@ N_CH = len(STATION_CHANNELS)
     C_QA, C_QB, C_QS, C_QT, C_QINT, C_QRELA, C_QRELB, C_QBPA, C_QBPB, C_QPUMP, C_LOSSV,
     C_LOSSO, C_VA, C_VB, C_VGA, C_VGB, C_DUTCMD, C_DUTV, C_DUTLOAD, C_DUTI, C_DUTW, C_DUTU,
     C_DUTPA, C_DUTPB, C_VEST, C_UFF, C_FLCM, C_PAM, C_PBM, C_XM, C_FP, C_FMIX, C_FFB, C_NIS,
-    C_PCA, C_PCB, C_QHA, C_QHB, C_SAFETY, C_BPO, C_QEXT, C_QCP,
+    C_PCA, C_PCB, C_QHA, C_QHB, C_SAFETY, C_BPO, C_QEXT, C_QCP, C_QLEST,
 ) = range(N_CH)  # fmt: skip
 
 
@@ -303,7 +303,7 @@ def _control_tick(pk, i, j, k, kc, qpos, qvel, ref, dt, dtc):
     meas[M_FMIX] = f_mix
     meas[M_FFB] = f_fb
     # the supervisor judges this tick's sensor outputs before any command leaves
-    _supervise(pk, i, k, qpos, dt, dtc)
+    _supervise(pk, i, k, qpos, qvel, dt, dtc)
     if pk.svs[i, VS_CAUSE] != 0.0:
         pk.ucur[i] = 0.0  # tripped: the supervisor has switched the valve drive off
     else:
@@ -312,15 +312,17 @@ def _control_tick(pk, i, j, k, kc, qpos, qvel, ref, dt, dtc):
 
 
 @numba.njit(cache=True)
-def _supervise(pk, i, k, qpos, dt, dtc):
+def _supervise(pk, i, k, qpos, qvel, dt, dtc):
     """The rig supervisor of station ``i`` at control tick step ``k`` (reads the outputs the
     sensors last gave)."""
     sp = pk.sp[i]
     meas = pk.meas[i]
     f_true = -sp[SP_LC_K] * qpos[pk.ids[i, I_LC_QPOS]]
-    supervise(pk.svp[i], pk.svs[i], pk.hs[i], pk.hp[i, H_SLIM], pk.diag[i, D_UDEL], pk.trips,
-              pk.evs, i, k, dt, dtc, sp[SP_R], -f_true / sp[SP_R], meas[M_FLC], meas[M_PA],
-              meas[M_PB], meas[M_X], meas[M_FP], pk.fref[i] - meas[M_FFB])  # fmt: skip
+    ids = pk.ids[i]
+    supervise(pk.svp[i], pk.svs[i], pk.hs[i], pk.hp[i], pk.diag[i], pk.trips, pk.evs, i, k, dt,
+              dtc, sp[SP_R], -f_true / sp[SP_R], meas[M_FLC], meas[M_PA], meas[M_PB], meas[M_X],
+              meas[M_FP], pk.fref[i] - meas[M_FFB], qpos[ids[I_ROD_QPOS]],
+              qvel[ids[I_ROD_DOF]])  # fmt: skip
 
 
 @numba.njit(cache=True)
@@ -391,6 +393,7 @@ def _log_row(pk, i, r, qpos, qvel, x_cmd):
     r[c0 + C_BPO] = hs[S_BPO]
     r[c0 + C_QEXT] = diag[D_QEXTA] + diag[D_QEXTB]
     r[c0 + C_QCP] = diag[D_QCP]
+    r[c0 + C_QLEST] = pk.svs[i, VS_LEAK_Q]
 
 
 @numba.njit(cache=True)
@@ -434,7 +437,7 @@ def run_ticks(step, m_addr, d_addr, qpos, qvel, ctrl, pk, ref, k0, n_ticks, log_
                     _control_tick(pk, i, j, k, k // ctrl_every, qpos, qvel, ref, dt, dtc)
                 else:
                     # overrun: the controller misses its tick, its supervisor (own task) runs
-                    _supervise(pk, i, k, qpos, dt, dtc)
+                    _supervise(pk, i, k, qpos, qvel, dt, dtc)
             ctrl[ids[I_ACT]] = circuit_force(pk.hp[i], pk.hs[i], qvel[ids[I_ROD_DOF]])
             dut_type = int(pk.sp[i, SP_DUT_TYPE])
             if dut_type == DUT_EMA:

@@ -36,6 +36,14 @@ cause                         condition (all limits are ``[safety]`` parameters)
 ``valve_monitor``             load servo-valve spool (its LVDT) away from its command (clipped
                               to the spool limit) by ``valve_monitor_trip`` for
                               ``valve_monitor_time_s`` (spool stuck, hard-over)
+``leak_flow``                 oil balance: flow meters on the valve's P and T lines, less the
+                              oil the chambers (and containers) take up by compression,
+                              :math:`q_P - q_T - \sum (V/\beta)\,\dot p_{meas} - (A_A - A_B) v`,
+                              low-passed over ``leak_filter_time_s``, above
+                              ``leak_flow_trip_m3_s`` for ``leak_time_s`` (hose burst; internal
+                              leakage and the cross-port relief cancel out). The meters and the
+                              rod's position and speed are taken as ideal; the pressures are
+                              the rig's sensors.
 ============================  ===============================================================
 
 A trip **latches**: the by-pass is commanded de-energised (it opens over its switching time,
@@ -64,6 +72,22 @@ import numpy as np
 
 from twin.errors import ScenarioError
 from twin.hydraulics.circuit import (
+    D_QS,
+    D_QT,
+    D_UDEL,
+    H_AA,
+    H_AB,
+    H_AIR,
+    H_BETA,
+    H_NPOLY,
+    H_PATM,
+    H_SLIM,
+    H_STROKE,
+    H_VA0,
+    H_VB0,
+    H_VCA,
+    H_VCB,
+    H_XMODEL,
     S_BYPASS,
     S_LEAK_A,
     S_LEAK_B,
@@ -76,6 +100,8 @@ from twin.hydraulics.circuit import (
     SPOOL_HARDOVER,
     SPOOL_STUCK,
 )
+from twin.hydraulics.cylinder import chamber_volumes
+from twin.hydraulics.oil import effective_bulk_modulus
 from twin.params import ParamSet, param
 from twin.sensors import N_SEN, SEN_LC, SEN_PA, SEN_PB, SEN_X, SP_RES, SP_STD
 
@@ -94,11 +120,11 @@ __all__ = [
 CAUSES = (
     "armed", "estop", "sensor_nan", "sensor_range", "sensor_stuck", "sensor_disagreement",
     "force_limit", "force_error", "dut_position", "supply_pressure_low", "watchdog",
-    "valve_monitor",
+    "valve_monitor", "leak_flow",
 )  # fmt: skip
 (
     T_NONE, T_ESTOP, T_NAN, T_RANGE, T_STUCK, T_DISAGREE, T_FORCE, T_ERROR, T_POSITION,
-    T_SUPPLY, T_WATCHDOG, T_VALVE,
+    T_SUPPLY, T_WATCHDOG, T_VALVE, T_LEAK,
 ) = range(len(CAUSES))  # fmt: skip
 SENSOR_NAMES = ("load_cell", "pressure_a", "pressure_b", "dut_position")
 
@@ -106,15 +132,16 @@ SENSOR_NAMES = ("load_cell", "pressure_a", "pressure_b", "dut_position")
 (
     VP_ON, VP_DUT_TRIP, VP_ERR, VP_ERR_T, VP_XMIN, VP_XMAX, VP_LC_RANGE, VP_PMIN, VP_PMAX,
     VP_MARGIN, VP_STUCK_T, VP_DIS, VP_DIS_T, VP_SUP_MIN, VP_SUP_T, VP_WD_T, VP_PS_SET,
-    VP_ERR_ON, VP_X_ON, VP_VM, VP_VM_T,
-) = range(21)  # fmt: skip
-VP_STUCK_ON = 21  # 4 flags, one per sensor
+    VP_ERR_ON, VP_X_ON, VP_VM, VP_VM_T, VP_LEAK, VP_LEAK_TAU, VP_LEAK_T,
+) = range(24)  # fmt: skip
+VP_STUCK_ON = 24  # 4 flags, one per sensor
 N_VP = VP_STUCK_ON + N_SEN
 
 # ---- supervisor state (ns, N_VS) ------------------------------------------------------------
 VS_CAUSE, VS_TRIP_T, VS_ERR_T, VS_DIS_T, VS_SUP_T, VS_LAST_CTRL, VS_ESTOP = 0, 1, 2, 3, 4, 5, 6
 VS_VM_T = 7
-VS_STUCK_T = 8  # 4 timers
+VS_LEAK_Q, VS_LEAK_T, VS_LEAK_PA, VS_LEAK_PB, VS_LEAK_ON = 8, 9, 10, 11, 12
+VS_STUCK_T = 13  # 4 timers
 VS_LAST = VS_STUCK_T + N_SEN  # 4 last outputs
 N_VS = VS_LAST + N_SEN
 
@@ -231,6 +258,18 @@ class SafetyParams(ParamSet):
     valve_monitor_time_s: float = param(
         0.005, "s", "assumed: several spool time constants of debounce", ge=0.0, le=10.0
     )
+    leak_flow_trip_m3_s: float = param(
+        5.0 / 60000.0,
+        "m^3/s",
+        "assumed: oil-balance leak detection with flow meters on the servo valve's P and T "
+        "lines: P - T flow less the oil the chambers' pressures took up, above 5 L/min",
+        gt=0.0,
+    )
+    leak_filter_time_s: float = param(
+        0.01, "s", "assumed: low-pass of the leak-flow estimate (meter and derivative noise)",
+        gt=0.0, le=10.0,
+    )  # fmt: skip
+    leak_time_s: float = param(0.005, "s", "assumed: debounce of the leak trip", ge=0.0, le=10.0)
     watchdog_timeout_s: float = param(
         5.0e-4,
         "s",
@@ -341,6 +380,9 @@ def pack_safety(p: SafetyParams, sensors_packed: np.ndarray, supply_pressure_pa:
     v[VP_SUP_T] = p.supply_low_time_s
     v[VP_WD_T] = p.watchdog_timeout_s
     v[VP_VM], v[VP_VM_T] = p.valve_monitor_trip, p.valve_monitor_time_s
+    v[VP_LEAK], v[VP_LEAK_TAU], v[VP_LEAK_T] = (
+        p.leak_flow_trip_m3_s, p.leak_filter_time_s, p.leak_time_s,
+    )  # fmt: skip
     v[VP_PS_SET] = supply_pressure_pa
     v[VP_ERR_ON] = 1.0 if force_mode else 0.0
     v[VP_X_ON] = 1.0 if has_dut else 0.0
@@ -463,6 +505,9 @@ def apply_event(pk, e, ns):
                 pk.svs[i, VS_DIS_T] = 0.0
                 pk.svs[i, VS_SUP_T] = 0.0
                 pk.svs[i, VS_VM_T] = 0.0
+                pk.svs[i, VS_LEAK_T] = 0.0
+                pk.svs[i, VS_LEAK_ON] = 0.0  # restart the oil balance from the new pressures
+                pk.svs[i, VS_LEAK_Q] = 0.0
                 for s in range(N_SEN):
                     pk.svs[i, VS_STUCK_T + s] = 0.0
                 pk.hs[i, S_BYPASS] = 1.0
@@ -503,11 +548,34 @@ def _trip(svs, hs, trips, evs, i, k, cause, dut_force, value, limit, sensor):
 
 
 @numba.njit(cache=True)
-def supervise(svp, svs, hs, slim, u_in, trips, evs, i, k, dt, dtc, ratio, dut_force_true,
-              f_lc_m, pa_m, pb_m, x_m, f_p, err):  # fmt: skip
+def _leak_rate(svp, svs, hp, diag, pa_m, pb_m, x_rod, v_rod, dtc) -> float:
+    """Low-passed oil-balance leak flow [m^3/s] of the load circuit (see the module table)."""
+    va, vb = chamber_volumes(x_rod, hp[H_AA], hp[H_AB], hp[H_STROKE], hp[H_VA0], hp[H_VB0])
+    if hp[H_XMODEL] > 0.5:  # the pressure sensors sit on the containers; count their oil too
+        va += hp[H_VCA]
+        vb += hp[H_VCB]
+    if svs[VS_LEAK_ON] < 0.5:  # first tick: no previous pressures yet
+        svs[VS_LEAK_ON] = 1.0
+        svs[VS_LEAK_PA] = pa_m
+        svs[VS_LEAK_PB] = pb_m
+        return 0.0
+    ba = effective_bulk_modulus(pa_m, hp[H_BETA], hp[H_AIR], hp[H_NPOLY], hp[H_PATM])
+    bb = effective_bulk_modulus(pb_m, hp[H_BETA], hp[H_AIR], hp[H_NPOLY], hp[H_PATM])
+    taken = (va / ba * (pa_m - svs[VS_LEAK_PA]) + vb / bb * (pb_m - svs[VS_LEAK_PB])) / dtc
+    svs[VS_LEAK_PA] = pa_m
+    svs[VS_LEAK_PB] = pb_m
+    raw = diag[D_QS] - diag[D_QT] - taken - (hp[H_AA] - hp[H_AB]) * v_rod
+    alpha = 1.0 - math.exp(-dtc / svp[VP_LEAK_TAU])
+    svs[VS_LEAK_Q] += alpha * (raw - svs[VS_LEAK_Q])
+    return svs[VS_LEAK_Q]
+
+
+@numba.njit(cache=True)
+def supervise(svp, svs, hs, hp, diag, trips, evs, i, k, dt, dtc, ratio, dut_force_true,
+              f_lc_m, pa_m, pb_m, x_m, f_p, err, x_rod, v_rod):  # fmt: skip
     """One supervisor tick of station ``i`` at physics step ``k`` (a control tick): its limits
-    ``svp``, state ``svs``, load-circuit state ``hs``, spool limit and the valve's delayed
-    command ``u_in``, the trip log. Returns the trip cause (0 = armed)."""
+    ``svp``, state ``svs``, the load circuit's parameters ``hp``, state ``hs`` and last step's
+    bookkeeping ``diag``, the trip log. Returns the trip cause (0 = armed)."""
     if svp[VP_ON] < 0.5 or svs[VS_CAUSE] != T_NONE:
         return int(svs[VS_CAUSE])
     if svs[VS_ESTOP] > 0.5:
@@ -580,8 +648,18 @@ def supervise(svp, svs, hs, slim, u_in, trips, evs, i, k, dt, dtc, ratio, dut_fo
             return T_SUPPLY
     else:
         svs[VS_SUP_T] = 0.0
+    # oil balance (before the other checks can return: its filter runs every tick)
+    leak = _leak_rate(svp, svs, hp, diag, pa_m, pb_m, x_rod, v_rod, dtc)
+    if leak > svp[VP_LEAK]:
+        svs[VS_LEAK_T] += dtc
+        if svs[VS_LEAK_T] >= svp[VP_LEAK_T]:
+            _trip(svs, hs, trips, evs, i, k, T_LEAK, dut_force_true, leak, svp[VP_LEAK], -1)
+            return T_LEAK
+    else:
+        svs[VS_LEAK_T] = 0.0
     # valve monitor: spool against the command it was given (after delay and hysteresis)
-    u_in = min(max(u_in, -slim), slim)
+    slim = hp[H_SLIM]
+    u_in = min(max(diag[D_UDEL], -slim), slim)
     dev = abs(hs[S_X] - u_in)
     if dev > svp[VP_VM]:
         svs[VS_VM_T] += dtc
