@@ -84,6 +84,12 @@ def format_summary(summary: dict) -> str:
         lim = safety["dut_force_limit_n"]
         flag = "EXCEEDED" if safety["limit_exceeded"] else "below"
         lines.append(f"\npeak DUT force: {peaks} ({flag} the {lim / 1e3:.3g} kN limit)")
+    ls = summary.get("loader_safety")
+    if ls:
+        lines.append(
+            f"\npeak stick angle: {ls['peak_stick_angle_rad']:.3g} rad (stops at "
+            f"+-{ls['stick_stop_rad']:.3g} rad)"
+        )
     for e in summary.get("trips", []):
         if e["event"] == "trip":
             sensor = f" ({e['sensor']})" if e["sensor"] else ""
@@ -91,9 +97,15 @@ def format_summary(summary: dict) -> str:
                 "" if e["cause"] == "estop"
                 else f", value {_fmt(e['value'])} vs limit {_fmt(e['limit'])}"
             )  # fmt: skip
+            at = (
+                f"pilot force {e['pilot_force_n']:.3g} N, "
+                f"stick angle {e['stick_angle_rad']:.3g} rad"
+                if "pilot_force_n" in e
+                else f"DUT force {e['dut_force_n'] / 1e3:.3g} kN"
+            )  # fmt: skip
             lines.append(
                 f"trip       t = {e['time_s']:.6g} s  {e['station']}: {e['cause']}{sensor}{value}, "
-                f"DUT force {e['dut_force_n'] / 1e3:.3g} kN"
+                + at
             )
         elif e["event"] == "reset":
             lines.append(f"reset      t = {e['time_s']:.6g} s  {e['station']}: re-armed")

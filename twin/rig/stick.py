@@ -8,13 +8,16 @@ hinge moment needs (held over the frame).
 
 from __future__ import annotations
 
+import json
 import math
+import os
 import tempfile
 import time as _time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import h5py
 import jsbsim
 import mujoco
 import numba
@@ -26,10 +29,14 @@ from twin.controllers.loader import (
     L_PK1,
     L_PK2,
     LS_E,
+    LS_I,
     LS_RATE,
     LS_TD,
     LS_TDD,
+    LS_TDDD,
     LS_THAT,
+    LS_THPREV,
+    LS_XI,
     N_LS,
     TABLE_N,
     di_step,
@@ -40,10 +47,35 @@ from twin.mjcf import load_model
 from twin.params import ParamSet, param
 from twin.results import ResultsWriter, load_results, write_summary
 from twin.rig.kernel import mj_step_pointer
+from twin.rig.loader_safety import (
+    ES_NEXT,
+    ES_NLOG,
+    EV_TICK,
+    LF_OVERRUN_UNTIL,
+    LF_RUNAWAY,
+    LOADER_CAUSES,
+    LOADER_SENSORS,
+    LOG_TRIP,
+    LP_ENC_Q,
+    LP_GEAR,
+    LV_LAST_CTRL,
+    MAX_LOG,
+    N_LF,
+    N_LOG,
+    N_LV,
+    SN_F,
+    SN_X,
+    loader_apply_event,
+    loader_sensor_out,
+    loader_supervise,
+    pack_loader_events,
+    pack_loader_safety,
+)
 
 __all__ = ["STICK_CHANNELS", "PilotForceParams", "StickSensorParams", "StickSimulation"]
 
 FT_M, PSF_PA, KT_MS = 0.3048, 47.880259, 0.514444
+STICK_STOP_RAD = 0.35  # twin/mjcf/stick/stick.xml: stick_pitch range
 
 
 @dataclass(frozen=True)
@@ -96,15 +128,19 @@ STICK_CHANNELS = (
     ("qbar", "Pa", "dynamic pressure (JSBSim)"),
     ("alpha", "rad", "angle of attack (JSBSim)"),
     ("theta_aircraft", "rad", "aircraft pitch angle (JSBSim)"),
+    ("safety_cause", "1", "loader supervisor: 0 armed, else the latched trip cause"),
+    ("theta_encoder", "rad", "motor encoder angle through the gear ratio"),
 )
 N_SC = len(STICK_CHANNELS)
+S_IACT = N_LS + 2  # stick state slot: the amplifier's current of the last tick [A]
 
 
 @numba.njit(cache=True)
 def _stick_ticks(step, m_addr, d_addr, qpos, qvel, ctrl, qfrc, qfrc_con, ids, row, st, sen,
                  table, force, noise, i_open, qbar, alpha_t, dt, k0, n, log_every, log,
-                 flight):  # fmt: skip
+                 flight, vp, svs, flt, ev, evs, trips):  # fmt: skip
     q, dof, a_m, a_p = ids[0], ids[1], ids[2], ids[3]
+    gear, qe = vp[LP_GEAR], vp[LP_ENC_Q]
     rows = 0
     for j in range(n):
         k = k0 + j
@@ -113,9 +149,34 @@ def _stick_ticks(step, m_addr, d_addr, qpos, qvel, ctrl, qfrc, qfrc_con, ids, ro
         # sensors: first-order low-passes with white noise (sen: alpha_f, std_f, alpha_x, std_x)
         st[N_LS] += sen[0] * (force[j] + sen[1] * noise[j, 0] - st[N_LS])
         st[N_LS + 1] += sen[2] * (th + sen[3] * noise[j, 1] - st[N_LS + 1])
-        f_m = st[N_LS]
-        th_m = st[N_LS + 1]
-        i = di_step(row, st, table, th_m, f_m * row[L_ARM], qbar, alpha_t, i_open[j], dt)
+        while evs[ES_NEXT] < ev.shape[0] and ev[evs[ES_NEXT], EV_TICK] <= k:
+            loader_apply_event(ev[evs[ES_NEXT]], flt, svs, trips, evs, k, st[N_LS],
+                               st[N_LS + 1], force[j], th)  # fmt: skip
+            evs[ES_NEXT] += 1
+        f_m = loader_sensor_out(flt, SN_F, st[N_LS])
+        th_m = loader_sensor_out(flt, SN_X, st[N_LS + 1])
+        # motor encoder through the (rigid) gearbox, quantised, read at the stick
+        th_enc = math.floor(gear * th / qe + 0.5) * qe / gear
+        cause = loader_supervise(vp, svs, trips, evs, k, dt, f_m, th_m, th_enc, st[S_IACT],
+                                 force[j], th)  # fmt: skip
+        if cause != 0:
+            # power stage off; the controller held in reset, its model stick at the stick
+            if math.isfinite(th_m):
+                st[LS_TD] = th_m
+                st[LS_THPREV] = th_m
+            st[LS_TDD] = st[LS_TDDD] = st[LS_RATE] = st[LS_XI] = st[LS_THAT] = 0.0
+            st[LS_I] = st[LS_E] = 0.0
+            i = 0.0
+        else:
+            if k >= flt[LF_OVERRUN_UNTIL]:
+                di_step(row, st, table, th_m, f_m * row[L_ARM], qbar, alpha_t, i_open[j], dt)
+                svs[LV_LAST_CTRL] = k
+            i = st[LS_I]  # held through an overrun
+            if flt[LF_RUNAWAY] != 0.0:
+                i = flt[LF_RUNAWAY]  # the amplifier drives its limit, whatever the command
+        if not math.isfinite(i):
+            return 2, j, rows  # a non-finite reading reached the controller (supervisor off)
+        st[S_IACT] = i
         ctrl[a_m] = row[L_KTN] * i
         ctrl[a_p] = force[j]
         strib = stribeck_excess(row, w)
@@ -129,6 +190,7 @@ def _stick_ticks(step, m_addr, d_addr, qpos, qvel, ctrl, qfrc, qfrc_con, ids, ro
             r[12], r[13], r[14] = st[LS_THAT], qfrc_con[dof], strib
             r[15] = flight[0]
             r[16], r[17], r[18] = flight[1], flight[2], flight[3]
+            r[19], r[20] = cause, th_enc
             rows += 1
         step(m_addr, d_addr)
         if not (math.isfinite(qpos[q]) and math.isfinite(qvel[dof])):
@@ -163,7 +225,7 @@ class StickSimulation:
                              mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "pilot_force")],
                             dtype=np.int64)  # fmt: skip
         self.row = pack_loader(stick, sc.model_stick, sc.loader, fric, self.j_plant, self.dt)
-        self.st = np.zeros(N_LS + 2)
+        self.st = np.zeros(N_LS + 3)
         s = sc.stick_sensors
         self.sen = np.array([1 - math.exp(-2 * math.pi * s.force_bandwidth_hz * self.dt),
                              s.force_noise_std_n,
@@ -173,6 +235,18 @@ class StickSimulation:
         if sc.loader.friction_compensation == "table" and sc.friction_table is None:
             self.table = identify_friction_table(sc)
         self.rng = np.random.default_rng(sc.run.seed)
+        # the loader's supervisor: limits, state, faults, event schedule, trip log
+        ls = sc.loader_safety
+        self.vp = pack_loader_safety(ls, stick.gear_ratio, stick.current_limit_a,
+                                     self.row[L_KTN], self.dt)  # fmt: skip
+        self.svs = np.zeros(N_LV)
+        self.flt = np.zeros(N_LF)
+        self.ev = pack_loader_events(sc.events, self.dt, ls, stick.current_limit_a)
+        self.evs = np.zeros(2, dtype=np.int64)
+        self.trips = np.zeros((MAX_LOG, N_LOG))
+        self.trip_log: list[dict[str, Any]] = []
+        self._trips_read = 0
+        self._log_full = False
         self.n_total = round(sc.run.duration_s / self.dt)
         self.frame = round(1.0 / (sc.loader_flight.rate_hz * self.dt))
         self._init_aircraft()
@@ -209,6 +283,43 @@ class StickSimulation:
         self.flight[:] = (delta, qbar, alpha, fdm["attitude/theta-rad"])
         return qbar, (alpha - self.trim_alpha) * (1.0 - ms.downwash_gradient)
 
+    def _collect_trips(self) -> None:
+        """Move the compiled loop's new trip-log rows into :attr:`trip_log` (the air-load
+        stations' dict shape, with the pilot's force and the stick angle in place of the DUT
+        force) and append them to ``trips.jsonl`` (fsynced: a killed run keeps them)."""
+        n = int(self.evs[ES_NLOG])
+        if n == self._trips_read:
+            return
+        before = len(self.trip_log)
+        for r in self.trips[self._trips_read : min(n, MAX_LOG)]:
+            sensor = int(r[5])
+            self.trip_log.append({
+                "event": "trip" if r[4] == LOG_TRIP else "reset",
+                "time_s": float(r[0] * self.dt),
+                "station": "stick",
+                "cause": LOADER_CAUSES[int(r[1])] if r[4] == LOG_TRIP else "reset",
+                "sensor": LOADER_SENSORS[sensor] if sensor >= 0 else "",
+                "value": float(r[2]),
+                "limit": float(r[3]),
+                "pilot_force_n": float(r[6]),
+                "stick_angle_rad": float(r[7]),
+            })  # fmt: skip
+        self._trips_read = min(n, MAX_LOG)
+        if n > MAX_LOG and not self._log_full:
+            self._log_full = True
+            self._trips_read = n
+            self.trip_log.append({
+                "event": "log_full", "time_s": float("nan"), "station": "stick",
+                "cause": f"trip log full: {MAX_LOG} entries kept, later ones dropped",
+                "sensor": "", "value": float("nan"), "limit": float("nan"),
+                "pilot_force_n": float("nan"), "stick_angle_rad": float("nan"),
+            })  # fmt: skip
+        with open(self._trips_file, "a") as f:
+            for e in self.trip_log[before:]:
+                f.write(json.dumps(e) + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+
     def run(self, out_dir: str | Path) -> Any:
         from twin.analysis.metrics import scenario_metrics
         from twin.rig.simulation import RunOutcome
@@ -225,10 +336,13 @@ class StickSimulation:
         status, message = "completed", ""
         qbar, alpha_t = self.flight[1], 0.0
         k = 0
+        self._trips_file = out / "trips.jsonl"
+        self._trips_file.write_text("")
         _stick_ticks(step, m._address, d._address, d.qpos, d.qvel, d.ctrl, d.qfrc_applied,
                      d.qfrc_constraint, self.ids, self.row, self.st, self.sen, self.table,
                      np.zeros(1), np.zeros((1, 2)), np.zeros(1), qbar, alpha_t, self.dt, 0, 0,
-                     self.log_every, log, self.flight)  # fmt: skip  # load/compile first
+                     self.log_every, log, self.flight, self.vp, self.svs, self.flt, self.ev,
+                     self.evs, self.trips)  # fmt: skip  # load/compile first
         with ResultsWriter(out / "results.h5", cols, {"scenario": sc.name,
                                                       "stations": "stick"}) as w:  # fmt: skip
             wall0 = _time.perf_counter()
@@ -242,10 +356,18 @@ class StickSimulation:
                     step, m._address, d._address, d.qpos, d.qvel, d.ctrl, d.qfrc_applied,
                     d.qfrc_constraint, self.ids, self.row, self.st, self.sen, self.table, force,
                     noise, i_open, qbar, alpha_t, self.dt, k, n, self.log_every, log,
-                    self.flight,
+                    self.flight, self.vp, self.svs, self.flt, self.ev, self.evs, self.trips,
                 )  # fmt: skip
                 w.append(log[:rows])
                 k += done
+                self._collect_trips()
+                if code == 2:
+                    status = "diverged"
+                    message = (
+                        f"diverged at t = {k * self.dt:.6g} s: motor current command "
+                        "non-finite (a non-finite sensor reading reached the controller)"
+                    )
+                    break
                 if code != 0:
                     status = "diverged"
                     message = f"diverged at t = {k * self.dt:.6g} s: stick state non-finite"
@@ -257,13 +379,38 @@ class StickSimulation:
                     break
                 qbar, alpha_t = self._exchange()
             wall = _time.perf_counter() - wall0
+        self._collect_trips()
+        tripped = [e for e in self.trip_log if e["event"] == "trip"]
+        if status == "completed" and tripped:
+            status = "tripped"
+            first = tripped[0]
+            message = (
+                f"loader supervisor tripped {len(tripped)} time(s); first at t = "
+                f"{first['time_s']:.6g} s: {first['cause']}"
+                + (f" ({first['sensor']})" if first["sensor"] else "")
+                + f", stick angle {first['stick_angle_rad']:.3g} rad"
+            )
         summary = {"scenario": sc.name, "description": sc.description, "status": status,
                    "message": message, "sim_time_s": k * self.dt, "duration_s": sc.run.duration_s,
                    "wall_time_s": wall, "real_time_factor": k * self.dt / wall, "metrics": {},
-                   "scenario_parameters": sc.to_dict()}  # fmt: skip
+                   "trips": self.trip_log, "scenario_parameters": sc.to_dict()}  # fmt: skip
+        res = load_results(out)
+        summary["loader_safety"] = {
+            "peak_stick_angle_rad": float(np.max(np.abs(res["stick.theta"]))),
+            "stick_stop_rad": STICK_STOP_RAD,
+        }
+        with h5py.File(out / "results.h5", "a", libver="latest") as f:
+            f.attrs["status"] = status
+            f.attrs["trips"] = json.dumps(self.trip_log)
         write_summary(out / "summary.json", summary)
-        summary["metrics"] = scenario_metrics(sc, load_results(out)) if status == "completed" \
-            else {}  # fmt: skip
+        if status in ("completed", "tripped"):
+            # a tripped run is judged on what came before its first trip
+            until = tripped[0]["time_s"] if tripped else None
+            if until is not None:
+                summary["metrics_until_s"] = until
+            res = load_results(out, until_s=until)
+            if len(res.time) >= 2:
+                summary["metrics"] = scenario_metrics(sc, res)
         write_summary(out / "summary.json", summary)
         return RunOutcome(out, summary)
 

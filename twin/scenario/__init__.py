@@ -43,7 +43,8 @@ from twin.hydraulics.params import (
     SupplyParams,
 )
 from twin.params import ParamSet, param
-from twin.rig.safety import EventParams, SafetyParams
+from twin.rig.loader_safety import LOADER_EVENT_KINDS, LoaderEventParams, LoaderSafetyParams
+from twin.rig.safety import EVENT_KINDS, EventParams, SafetyParams
 from twin.sensors import (
     LoadCellSensorParams,
     PositionSensorParams,
@@ -208,6 +209,7 @@ _SECTIONS = {
     "model_stick": ModelStickParams,
     "loader": DIControllerParams,
     "safety": SafetyParams,
+    "loader_safety": LoaderSafetyParams,
 }
 _SENSORS = {
     "load_cell": LoadCellSensorParams,
@@ -279,6 +281,7 @@ class Scenario:
     model_stick: ModelStickParams = field(default_factory=ModelStickParams)
     loader: DIControllerParams = field(default_factory=DIControllerParams)
     safety: SafetyParams = field(default_factory=SafetyParams)
+    loader_safety: LoaderSafetyParams = field(default_factory=LoaderSafetyParams)
     events: tuple = ()
     pilot: Any = None
     stick_sensors: Any = None
@@ -302,8 +305,10 @@ class Scenario:
             "station": self.station,
             "kind": self.kind,
         }
+        other = "safety" if self.kind == "stick" else "loader_safety"
         for sec in _SECTIONS:
-            d[sec] = dataclasses.asdict(getattr(self, sec))
+            if sec != other:  # the other kind's supervisor: refused in its files, not listed
+                d[sec] = dataclasses.asdict(getattr(self, sec))
         d["hydraulics"] = {k: dataclasses.asdict(getattr(self.hydraulics, k)) for k in _HYD}
         d["dut"] = {
             "command": dataclasses.asdict(self.dut_command),
@@ -495,21 +500,32 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario
                      ("loader_flight", LoaderFlightParams)):  # fmt: skip
         if sec in data:
             kw[sec] = _build(cls, data[sec], sec)
-    if "safety" in data and data["kind"] == "stick":
+    stick = data["kind"] == "stick"
+    if "safety" in data and stick:
         raise ScenarioError(
-            "safety: the control loader (kind = 'stick') has no rig supervisor; [safety] applies "
-            "to the air-load stations"
+            "safety: [safety] is the air-load stations' supervisor; the control loader "
+            "(kind = 'stick') takes [loader_safety]"
+        )
+    if "loader_safety" in data and not stick:
+        raise ScenarioError(
+            f"loader_safety: [loader_safety] is the control loader's supervisor (kind = "
+            f"'stick'); kind = {data['kind']!r} takes [safety]"
         )
     if "events" in data:
         evs = data["events"]
         if not isinstance(evs, list):
             raise ScenarioError(f"events must be an array of tables ([[events]]), got {evs!r}")
-        kw["events"] = tuple(_build(EventParams, e, f"events[{n}]") for n, e in enumerate(evs))
-        if kw["events"] and data["kind"] == "stick":
-            raise ScenarioError(
-                "events: the control loader (kind = 'stick') has no rig supervisor or fault "
-                "injection; events apply to the air-load stations"
-            )
+        cls, own, other = ((LoaderEventParams, LOADER_EVENT_KINDS, EVENT_KINDS) if stick
+                           else (EventParams, EVENT_KINDS, LOADER_EVENT_KINDS))  # fmt: skip
+        for n, e in enumerate(evs):
+            kind = e.get("kind") if isinstance(e, dict) else None
+            if isinstance(kind, str) and kind not in own and kind in other:
+                what = "an air-load station event" if stick else "a control-loader event"
+                raise ScenarioError(
+                    f"events[{n}].kind = {kind!r}: {what}, not for kind = {data['kind']!r}; "
+                    f"known: {', '.join(own)}"
+                )
+        kw["events"] = tuple(_build(cls, e, f"events[{n}]") for n, e in enumerate(evs))
     if "surfaces" in data:
         surf = data["surfaces"]
         if not isinstance(surf, dict):
