@@ -5,6 +5,10 @@ Every case starts from the scenario ``ema-safety`` (EMA side, DUT locked: 10 kN 
 at 0.07 s, a 25 kN demand at 0.1 s that exposes latent faults, run to 0.2 s) with the case's
 own overrides. ``fault_table()`` runs them all; ``tests/physics/test_safety.py`` asserts each
 row; ``scripts/fault_table.py`` prints the table of the closing note.
+
+The control loader has its own catalogue, ``LOADER_FAULT_CASES`` on ``stick-safety`` (a 10 N
+push 0.2-0.7 s, the fault at 0.5 s; its supervisor in :mod:`twin.rig.loader_safety`),
+asserted by ``tests/physics/test_loader_safety.py``.
 """
 
 from __future__ import annotations
@@ -16,7 +20,17 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["FAULT_CASES", "FaultCase", "fault_table", "format_fault_table", "run_fault_case"]
+__all__ = [
+    "FAULT_CASES",
+    "LOADER_FAULT_CASES",
+    "FaultCase",
+    "fault_table",
+    "format_fault_table",
+    "format_loader_fault_table",
+    "loader_fault_table",
+    "run_fault_case",
+    "run_loader_fault_case",
+]
 
 BASE_SCENARIO = "ema-safety"
 FAULT_TIME_S = 0.07
@@ -153,5 +167,112 @@ def format_fault_table(rows: list[dict[str, Any]]) -> str:
         lines.append(
             f"| {r['case']} | {r['cause'] or '-'} | {delay} | "
             f"{r['peak_dut_force_n'] / 1e3:.1f} kN | {ok} ({lim / 1e3:.0f} kN) | {other} |"
+        )
+    return "\n".join(lines)
+
+
+# ---- the control loader ------------------------------------------------------------------------
+LOADER_BASE_SCENARIO = "stick-safety"
+LOADER_FAULT_TIME_S = 0.5
+
+LOADER_FAULT_CASES = (
+    FaultCase("motor runaway outward (+12 A)", {"kind": "motor_runaway", "direction": 1.0},
+              "stick_angle", 0.07, why="the stick accelerates outward; the rate stays below "
+              "8 rad/s (passive damper), the angle limit trips at 0.30 rad"),
+    FaultCase("motor runaway inward (-12 A)", {"kind": "motor_runaway", "direction": -1.0},
+              "current_limit", 0.101, why="against the pilot's push the stick settles at "
+              "-0.295 rad, short of the angle limit; the current sits at its limit"),
+    FaultCase("LVDT failure (rail)", {"kind": "lvdt_failure"}, "sensor_range", 0.0001),
+    FaultCase("LVDT stuck", {"kind": "lvdt_stuck"}, "sensor_disagreement", 0.15,
+              why="against the motor encoder, once the stick has moved 15 mrad"),
+    FaultCase("LVDT channel NaN", {"kind": "sensor_nan", "sensor": "lvdt"}, "sensor_nan",
+              0.0001),
+    FaultCase("grip force sensor failure (rail)", {"kind": "grip_force_failure"},
+              "sensor_range", 0.0001),
+    FaultCase("grip force channel NaN", {"kind": "sensor_nan", "sensor": "grip_force"},
+              "sensor_nan", 0.0001),
+    FaultCase("grip force bias +40 N", {"kind": "grip_force_bias", "bias_n": 40.0}, None, 0.0,
+              why="one force sensor, no independent check: the stick moves by itself to "
+              "0.24 rad, inside the angle limit"),
+    FaultCase("grip force drop-out", {"kind": "grip_force_dropout"}, None, 0.0,
+              why="one force sensor: the loader holds the stick at the model's rest against "
+              "the pilot (a stiff stick, within every limit)"),
+    FaultCase("controller overrun (2 ms of missed ticks)",
+              {"kind": "controller_overrun", "duration_s": 0.002}, "watchdog", 0.0006),
+    FaultCase("E-stop", {"kind": "estop"}, "estop", 0.0001),
+)  # fmt: skip
+
+
+def _peak(x: np.ndarray) -> float:
+    """Largest magnitude, NaN for no samples (a run that ended at the fault)."""
+    return float(np.max(np.abs(x))) if x.size else float("nan")
+
+
+def run_loader_fault_case(
+    case: FaultCase, supervisor: bool = True, out_dir: Path | None = None
+) -> dict[str, Any]:
+    """Run one loader case; returns its row: trip cause, delay after the fault, peak stick
+    angle after the fault against the stops, peak motor torque from the trip on, status."""
+    import twin
+    from twin.rig.stick import STICK_STOP_RAD
+
+    ev = {"time_s": LOADER_FAULT_TIME_S, **case.event}
+    over = {**case.overrides, "events": [ev], "loader_safety.enabled": supervisor}
+    out = Path(out_dir) if out_dir is not None else Path(tempfile.mkdtemp(prefix="twin-fault-"))
+    s = twin.run(LOADER_BASE_SCENARIO, over, out).summary
+    res = twin.load_results(out)
+    t = res.time
+    th = np.asarray(res["stick.theta"])
+    torque = np.asarray(res["stick.servo_torque"])
+    trips = [e for e in s["trips"] if e["event"] == "trip"]
+    first = trips[0] if trips else None
+    return {
+        "case": case.name,
+        "supervisor": supervisor,
+        "status": s["status"],
+        "cause": first["cause"] + (f" ({first['sensor']})" if first["sensor"] else "")
+        if first
+        else "",
+        "trip_delay_s": first["time_s"] - LOADER_FAULT_TIME_S if first else float("nan"),
+        "stick_angle_at_trip_rad": first["stick_angle_rad"] if first else float("nan"),
+        "peak_stick_angle_rad": _peak(th[t >= LOADER_FAULT_TIME_S]),
+        "stick_stop_rad": STICK_STOP_RAD,
+        "peak_motor_torque_after_trip_n_m": _peak(torque[t >= first["time_s"]])
+        if first
+        else float("nan"),
+        "message": s["message"],
+        "out_dir": str(out),
+    }
+
+
+def loader_fault_table(root: Path | None = None, without: bool = True) -> list[dict[str, Any]]:
+    """Every loader case with the supervisor (and, with ``without``, also without it)."""
+    rows = []
+    for n, case in enumerate(LOADER_FAULT_CASES):
+        for sup in (True, False) if without else (True,):
+            d = None if root is None else Path(root) / f"stick-{n:02d}-{'on' if sup else 'off'}"
+            rows.append(run_loader_fault_case(case, sup, d))
+    return rows
+
+
+def format_loader_fault_table(rows: list[dict[str, Any]]) -> str:
+    """Markdown: one row per loader fault, the trip, the stick's peak against its stops and the
+    motor torque from the trip on, and the peak angle without the supervisor."""
+    on = [r for r in rows if r["supervisor"]]
+    off = {r["case"]: r for r in rows if not r["supervisor"]}
+    lines = [
+        f"| injected fault (at {LOADER_FAULT_TIME_S} s) | trip cause | trip after fault | "
+        "stick angle peak vs stop | motor torque after trip | without supervisor |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in on:
+        delay = "no trip" if not r["cause"] else f"{r['trip_delay_s'] * 1e3:.1f} ms"
+        torque = "-" if not r["cause"] else f"{r['peak_motor_torque_after_trip_n_m']:.3g} N m"
+        o = off.get(r["case"])
+        other = f"{o['peak_stick_angle_rad']:.3f} rad, {o['status']}" if o else ""
+        lines.append(
+            f"| {r['case']} | {r['cause'] or '-'} | {delay} | "
+            f"{r['peak_stick_angle_rad']:.3f} / {r['stick_stop_rad']:.2f} rad | {torque} | "
+            f"{other} |"
         )
     return "\n".join(lines)
