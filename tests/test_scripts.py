@@ -12,7 +12,7 @@ ARGS = {
     "bench.py": ["--seconds", "0.2"],
     "memory_soak.py": ["--duration", "4"],
     "campaign_bench.py": ["--cases", "4", "--duration-s", "0.05"],
-    "fault_table.py": ["--out", "out", "--no-baseline"],
+    "fault_table.py": ["--out", "out", "--no-baseline", "--all"],
 }
 
 
