@@ -245,6 +245,8 @@ def _units(sc: Scenario) -> dict[str, str]:
         "stick_sensors",
         "loader_flight",
         "feedforward",
+        "safety",
+        "loader_safety",
     ):
         objs[name] = getattr(sc, name, None)
     for name in ("oil", "valve", "cylinder", "supply", "bypass"):
