@@ -8,8 +8,6 @@ logged rows stream to ``results.h5`` and the run is checked for divergence and M
 
 from __future__ import annotations
 
-import json
-import os
 import platform
 import time as _time
 from dataclasses import dataclass
@@ -27,7 +25,7 @@ from twin.hydraulics.circuit import (
     S_PS,
 )
 from twin.mjcf import load_model
-from twin.results import ResultsWriter, load_results, write_summary
+from twin.results import ResultsWriter, TripLog, load_results, write_summary
 from twin.rig.kernel import (
     C_FMEAS,
     C_FREF,
@@ -41,7 +39,7 @@ from twin.rig.kernel import (
     mj_step_pointer,
     run_ticks,
 )
-from twin.rig.safety import CAUSES, ES_NLOG, LOG_TRIP, MAX_LOG, SENSOR_NAMES
+from twin.rig.safety import CAUSES, ES_NLOG, LOG_TRIP, SENSOR_NAMES
 from twin.rig.station import build_station, stack_stations, station_events
 from twin.scenario import Scenario
 
@@ -167,7 +165,6 @@ class Simulation:
     view = None  # a twin.viz.meshcat_view.LiveView, set by the caller for a live view
 
     def _replay_open(self, path: Path):
-        import h5py
 
         f = h5py.File(path, "w", libver="latest")
         f.create_dataset("time", shape=(0,), maxshape=(None,), chunks=(256,), dtype="f8")
@@ -260,12 +257,7 @@ class Simulation:
         }
         status = "completed"
         message = ""
-        self.trip_log: list[dict[str, Any]] = []
-        self._trips_read = 0
-        self._log_full = False
-        # trips also stream to a line-per-entry file as they happen (survives a SIGKILL)
-        self._trips_file = out / "trips.jsonl"
-        self._trips_file.write_text("")
+        self.trip_log = TripLog(out / "trips.jsonl")
         # load (or compile) the kernel before the clock starts: zero ticks
         self.advance(np.zeros((1, len(self.station_names), 6)), 0, log_buf)
         t_reached = 0.0
@@ -312,7 +304,7 @@ class Simulation:
                 status = "interrupted"
                 message = f"interrupted by the user at t = {t_reached:.6g} s"
         self._collect_trips()
-        tripped = [e for e in self.trip_log if e["event"] == "trip"]
+        tripped = self.trip_log.trips
         if status == "completed" and tripped:
             status = "tripped"
             first = tripped[0]
@@ -335,7 +327,7 @@ class Simulation:
             "wall_time_s": wall,
             "real_time_factor": t_reached / wall if wall > 0 else float("nan"),
             "metrics": {},
-            "trips": self.trip_log,
+            "trips": self.trip_log.entries,
             "versions": {
                 "mujoco": mujoco.__version__,
                 "numpy": np.__version__,
@@ -344,10 +336,7 @@ class Simulation:
             "scenario_parameters": sc.to_dict(),
         }
         summary["safety"] = self._dut_force_summary(out)
-        # the results file carries how the run ended and the trip log too (self-contained)
-        with h5py.File(out / "results.h5", "a", libver="latest") as f:
-            f.attrs["status"] = status
-            f.attrs["trips"] = json.dumps(self.trip_log)
+        self.trip_log.store(out / "results.h5", status)  # the results file is self-contained
         write_summary(out / "summary.json", summary)
         if status in ("completed", "tripped"):
             # a tripped run is judged on what came before its first trip
@@ -376,40 +365,23 @@ class Simulation:
         }
 
     def _collect_trips(self) -> None:
-        """Move the compiled loop's new trip-log rows into :attr:`trip_log` (dicts) and append
-        them to ``trips.jsonl``."""
-        before = len(self.trip_log)
-        self._read_trip_rows()
-        if len(self.trip_log) > before:
-            with open(self._trips_file, "a") as f:
-                for e in self.trip_log[before:]:
-                    f.write(json.dumps(e) + "\n")
-                f.flush()
-                os.fsync(f.fileno())
+        """The compiled loop's new trip-log rows into :attr:`trip_log`."""
 
-    def _read_trip_rows(self) -> None:
-        n = int(self.pk.evs[ES_NLOG])
-        for r in self.pk.trips[self._trips_read : min(n, MAX_LOG)]:
+        def entry(r: np.ndarray) -> dict[str, Any]:
+            trip = r[6] == LOG_TRIP
             sensor = int(r[7])
-            self.trip_log.append({
-                "event": "trip" if r[6] == LOG_TRIP else "reset",
+            return {
+                "event": "trip" if trip else "reset",
                 "time_s": float(r[0] * self.dt),
                 "station": self.station_names[int(r[1])],
-                "cause": CAUSES[int(r[2])] if r[6] == LOG_TRIP else "reset",
+                "cause": CAUSES[int(r[2])] if trip else "reset",
                 "sensor": SENSOR_NAMES[sensor] if sensor >= 0 else "",
                 "dut_force_n": float(r[3]),
                 "value": float(r[4]),
                 "limit": float(r[5]),
-            })  # fmt: skip
-        self._trips_read = min(n, MAX_LOG)
-        if n > MAX_LOG and not self._log_full:
-            self._log_full = True
-            self.trip_log.append({
-                "event": "log_full", "time_s": float("nan"), "station": "",
-                "cause": f"trip log full: {MAX_LOG} entries kept, later ones dropped",
-                "sensor": "", "dut_force_n": float("nan"), "value": float("nan"),
-                "limit": float("nan"),
-            })  # fmt: skip
+            }
+
+        self.trip_log.collect(self.pk.trips, int(self.pk.evs[ES_NLOG]), entry)
 
     def run_metrics(self) -> dict[str, Any]:
         """Metrics only the simulation object knows (not in the logged channels); none here."""

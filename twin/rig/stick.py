@@ -8,16 +8,13 @@ hinge moment needs (held over the frame).
 
 from __future__ import annotations
 
-import json
 import math
-import os
 import tempfile
 import time as _time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import h5py
 import jsbsim
 import mujoco
 import numba
@@ -45,7 +42,7 @@ from twin.controllers.loader import (
 )
 from twin.mjcf import load_model
 from twin.params import ParamSet, param
-from twin.results import ResultsWriter, load_results, write_summary
+from twin.results import ResultsWriter, TripLog, load_results, write_summary
 from twin.rig.kernel import mj_step_pointer
 from twin.rig.loader_safety import (
     ES_NEXT,
@@ -244,9 +241,6 @@ class StickSimulation:
         self.ev = pack_loader_events(sc.events, self.dt, ls, stick.current_limit_a)
         self.evs = np.zeros(2, dtype=np.int64)
         self.trips = np.zeros((MAX_LOG, N_LOG))
-        self.trip_log: list[dict[str, Any]] = []
-        self._trips_read = 0
-        self._log_full = False
         self.n_total = round(sc.run.duration_s / self.dt)
         self.frame = round(1.0 / (sc.loader_flight.rate_hz * self.dt))
         self._init_aircraft()
@@ -284,41 +278,25 @@ class StickSimulation:
         return qbar, (alpha - self.trim_alpha) * (1.0 - ms.downwash_gradient)
 
     def _collect_trips(self) -> None:
-        """Move the compiled loop's new trip-log rows into :attr:`trip_log` (the air-load
-        stations' dict shape, with the pilot's force and the stick angle in place of the DUT
-        force) and append them to ``trips.jsonl`` (fsynced: a killed run keeps them)."""
-        n = int(self.evs[ES_NLOG])
-        if n == self._trips_read:
-            return
-        before = len(self.trip_log)
-        for r in self.trips[self._trips_read : min(n, MAX_LOG)]:
+        """The compiled loop's new trip-log rows into :attr:`trip_log`: the air-load stations'
+        entry shape, with the pilot's force and the stick angle in place of the DUT force."""
+
+        def entry(r: np.ndarray) -> dict[str, Any]:
+            trip = r[4] == LOG_TRIP
             sensor = int(r[5])
-            self.trip_log.append({
-                "event": "trip" if r[4] == LOG_TRIP else "reset",
+            return {
+                "event": "trip" if trip else "reset",
                 "time_s": float(r[0] * self.dt),
                 "station": "stick",
-                "cause": LOADER_CAUSES[int(r[1])] if r[4] == LOG_TRIP else "reset",
+                "cause": LOADER_CAUSES[int(r[1])] if trip else "reset",
                 "sensor": LOADER_SENSORS[sensor] if sensor >= 0 else "",
                 "value": float(r[2]),
                 "limit": float(r[3]),
                 "pilot_force_n": float(r[6]),
                 "stick_angle_rad": float(r[7]),
-            })  # fmt: skip
-        self._trips_read = min(n, MAX_LOG)
-        if n > MAX_LOG and not self._log_full:
-            self._log_full = True
-            self._trips_read = n
-            self.trip_log.append({
-                "event": "log_full", "time_s": float("nan"), "station": "stick",
-                "cause": f"trip log full: {MAX_LOG} entries kept, later ones dropped",
-                "sensor": "", "value": float("nan"), "limit": float("nan"),
-                "pilot_force_n": float("nan"), "stick_angle_rad": float("nan"),
-            })  # fmt: skip
-        with open(self._trips_file, "a") as f:
-            for e in self.trip_log[before:]:
-                f.write(json.dumps(e) + "\n")
-            f.flush()
-            os.fsync(f.fileno())
+            }
+
+        self.trip_log.collect(self.trips, int(self.evs[ES_NLOG]), entry)
 
     def run(self, out_dir: str | Path) -> Any:
         from twin.analysis.metrics import scenario_metrics
@@ -336,8 +314,7 @@ class StickSimulation:
         status, message = "completed", ""
         qbar, alpha_t = self.flight[1], 0.0
         k = 0
-        self._trips_file = out / "trips.jsonl"
-        self._trips_file.write_text("")
+        self.trip_log = TripLog(out / "trips.jsonl", station="stick")
         _stick_ticks(step, m._address, d._address, d.qpos, d.qvel, d.ctrl, d.qfrc_applied,
                      d.qfrc_constraint, self.ids, self.row, self.st, self.sen, self.table,
                      np.zeros(1), np.zeros((1, 2)), np.zeros(1), qbar, alpha_t, self.dt, 0, 0,
@@ -380,7 +357,7 @@ class StickSimulation:
                 qbar, alpha_t = self._exchange()
             wall = _time.perf_counter() - wall0
         self._collect_trips()
-        tripped = [e for e in self.trip_log if e["event"] == "trip"]
+        tripped = self.trip_log.trips
         if status == "completed" and tripped:
             status = "tripped"
             first = tripped[0]
@@ -393,15 +370,13 @@ class StickSimulation:
         summary = {"scenario": sc.name, "description": sc.description, "status": status,
                    "message": message, "sim_time_s": k * self.dt, "duration_s": sc.run.duration_s,
                    "wall_time_s": wall, "real_time_factor": k * self.dt / wall, "metrics": {},
-                   "trips": self.trip_log, "scenario_parameters": sc.to_dict()}  # fmt: skip
+                   "trips": self.trip_log.entries, "scenario_parameters": sc.to_dict()}  # fmt: skip
         res = load_results(out)
         summary["loader_safety"] = {
             "peak_stick_angle_rad": float(np.max(np.abs(res["stick.theta"]))),
             "stick_stop_rad": STICK_STOP_RAD,
         }
-        with h5py.File(out / "results.h5", "a", libver="latest") as f:
-            f.attrs["status"] = status
-            f.attrs["trips"] = json.dumps(self.trip_log)
+        self.trip_log.store(out / "results.h5", status)
         write_summary(out / "summary.json", summary)
         if status in ("completed", "tripped"):
             # a tripped run is judged on what came before its first trip
