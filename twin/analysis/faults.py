@@ -102,6 +102,49 @@ FAULT_CASES = (
 )  # fmt: skip
 
 
+def _run_case(
+    base: str,
+    fault_time_s: float,
+    enabled_key: str,
+    case: FaultCase,
+    supervisor: bool,
+    out_dir: Path | None,
+) -> tuple[dict[str, Any], Path, dict[str, Any] | None, dict[str, Any]]:
+    """Run ``case`` on scenario ``base`` with its fault at ``fault_time_s`` and the supervisor
+    switched by ``enabled_key``; returns the summary, the run directory, the first trip (or
+    None) and the row fields both catalogues share."""
+    import twin
+
+    ev = {"time_s": fault_time_s, **case.event}
+    over = {**case.overrides, "events": [ev], enabled_key: supervisor}
+    out = Path(out_dir) if out_dir is not None else Path(tempfile.mkdtemp(prefix="twin-fault-"))
+    s = twin.run(base, over, out).summary
+    trips = [e for e in s["trips"] if e["event"] == "trip"]
+    first = trips[0] if trips else None
+    row = {
+        "case": case.name,
+        "supervisor": supervisor,
+        "status": s["status"],
+        "cause": first["cause"] + (f" ({first['sensor']})" if first["sensor"] else "")
+        if first
+        else "",
+        "trip_delay_s": first["time_s"] - fault_time_s if first else float("nan"),
+        "message": s["message"],
+        "out_dir": str(out),
+    }
+    return s, out, first, row
+
+
+def _table(cases: tuple, run, root: Path | None, prefix: str, without: bool) -> list[dict]:
+    """Every case with the supervisor (and, with ``without``, also without it)."""
+    rows = []
+    for n, case in enumerate(cases):
+        for sup in (True, False) if without else (True,):
+            d = None if root is None else Path(root) / f"{prefix}{n:02d}-{'on' if sup else 'off'}"
+            rows.append(run(case, sup, d))
+    return rows
+
+
 def run_fault_case(
     case: FaultCase, supervisor: bool = True, out_dir: Path | None = None
 ) -> dict[str, Any]:
@@ -109,43 +152,22 @@ def run_fault_case(
     the fault, the DUT limit, status."""
     import twin
 
-    ev = {"time_s": FAULT_TIME_S, **case.event}
-    over = {**case.overrides, "events": [ev], "safety.enabled": supervisor}
-    out = Path(out_dir) if out_dir is not None else Path(tempfile.mkdtemp(prefix="twin-fault-"))
-    o = twin.run(BASE_SCENARIO, over, out)
-    s = o.summary
-    st = s["scenario_parameters"]
+    s, out, first, row = _run_case(BASE_SCENARIO, FAULT_TIME_S, "safety.enabled", case,
+                                   supervisor, out_dir)  # fmt: skip
     res = twin.load_results(out, lazy=True)
     station = str(res.attrs["stations"]).split(",")[0]
-    t = res.time
-    sel = t >= FAULT_TIME_S
-    dut = np.asarray(res[f"{station}.dut_load"])
-    trips = [e for e in s["trips"] if e["event"] == "trip"]
-    first = trips[0] if trips else None
+    dut = np.asarray(res[f"{station}.dut_load"])[res.time >= FAULT_TIME_S]
     return {
-        "case": case.name,
-        "supervisor": supervisor,
-        "status": s["status"],
-        "cause": first["cause"] + (f" ({first['sensor']})" if first["sensor"] else "")
-        if first
-        else "",
-        "trip_delay_s": first["time_s"] - FAULT_TIME_S if first else float("nan"),
+        **row,
         "dut_force_at_trip_n": abs(first["dut_force_n"]) if first else float("nan"),
-        "peak_dut_force_n": float(np.max(np.abs(dut[sel]))),
-        "dut_force_limit_n": st["safety"]["dut_force_limit_n"],
-        "message": s["message"],
-        "out_dir": str(out),
+        "peak_dut_force_n": float(np.max(np.abs(dut))),
+        "dut_force_limit_n": s["scenario_parameters"]["safety"]["dut_force_limit_n"],
     }
 
 
 def fault_table(root: Path | None = None, without: bool = True) -> list[dict[str, Any]]:
-    """Every case with the supervisor (and, with ``without``, also without it)."""
-    rows = []
-    for n, case in enumerate(FAULT_CASES):
-        for sup in (True, False) if without else (True,):
-            d = None if root is None else Path(root) / f"{n:02d}-{'on' if sup else 'off'}"
-            rows.append(run_fault_case(case, sup, d))
-    return rows
+    """Every air-load case with the supervisor (and, with ``without``, also without it)."""
+    return _table(FAULT_CASES, run_fault_case, root, "", without)
 
 
 def format_fault_table(rows: list[dict[str, Any]]) -> str:
@@ -216,43 +238,26 @@ def run_loader_fault_case(
     import twin
     from twin.rig.stick import STICK_STOP_RAD
 
-    ev = {"time_s": LOADER_FAULT_TIME_S, **case.event}
-    over = {**case.overrides, "events": [ev], "loader_safety.enabled": supervisor}
-    out = Path(out_dir) if out_dir is not None else Path(tempfile.mkdtemp(prefix="twin-fault-"))
-    s = twin.run(LOADER_BASE_SCENARIO, over, out).summary
+    _, out, first, row = _run_case(LOADER_BASE_SCENARIO, LOADER_FAULT_TIME_S,
+                                   "loader_safety.enabled", case, supervisor, out_dir)  # fmt: skip
     res = twin.load_results(out)
     t = res.time
     th = np.asarray(res["stick.theta"])
     torque = np.asarray(res["stick.servo_torque"])
-    trips = [e for e in s["trips"] if e["event"] == "trip"]
-    first = trips[0] if trips else None
     return {
-        "case": case.name,
-        "supervisor": supervisor,
-        "status": s["status"],
-        "cause": first["cause"] + (f" ({first['sensor']})" if first["sensor"] else "")
-        if first
-        else "",
-        "trip_delay_s": first["time_s"] - LOADER_FAULT_TIME_S if first else float("nan"),
+        **row,
         "stick_angle_at_trip_rad": first["stick_angle_rad"] if first else float("nan"),
         "peak_stick_angle_rad": _peak(th[t >= LOADER_FAULT_TIME_S]),
         "stick_stop_rad": STICK_STOP_RAD,
         "peak_motor_torque_after_trip_n_m": _peak(torque[t >= first["time_s"]])
         if first
         else float("nan"),
-        "message": s["message"],
-        "out_dir": str(out),
     }
 
 
 def loader_fault_table(root: Path | None = None, without: bool = True) -> list[dict[str, Any]]:
     """Every loader case with the supervisor (and, with ``without``, also without it)."""
-    rows = []
-    for n, case in enumerate(LOADER_FAULT_CASES):
-        for sup in (True, False) if without else (True,):
-            d = None if root is None else Path(root) / f"stick-{n:02d}-{'on' if sup else 'off'}"
-            rows.append(run_loader_fault_case(case, sup, d))
-    return rows
+    return _table(LOADER_FAULT_CASES, run_loader_fault_case, root, "stick-", without)
 
 
 def format_loader_fault_table(rows: list[dict[str, Any]]) -> str:
