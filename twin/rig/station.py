@@ -288,12 +288,12 @@ def stack_stations(rows: list[dict[str, np.ndarray]], events: np.ndarray | None 
                   trips=np.zeros((MAX_LOG, N_LOG)))  # fmt: skip
 
 
-def station_events(sc, station_names: tuple[str, ...], layouts_params: list) -> np.ndarray:
-    """The scenario's ``[[events]]`` packed for stations ``station_names``; ``layouts_params``
+def station_events(sc, station_names: tuple[str, ...], circuits: list) -> np.ndarray:
+    """The scenario's ``[[events]]`` packed for stations ``station_names``; ``circuits``
     holds each station's hydraulic :class:`CircuitParams`."""
     return pack_events(
         sc.events, station_names, sc.run.physics_dt_s,
-        tuple(p.oil.density_kg_m3 for p in layouts_params),
+        tuple(p.oil.density_kg_m3 for p in circuits),
         (sc.safety.pressure_range_min_pa, sc.safety.pressure_range_max_pa),
-        tuple(p.valve.spool_limit for p in layouts_params),
+        tuple(p.valve.spool_limit for p in circuits),
     )  # fmt: skip
