@@ -20,9 +20,9 @@ import time
 import mujoco
 import numpy as np
 
-from twin.rig.kernel import N_CH
-from twin.rig.simulation import create_simulation
-from twin.scenario import load_scenario
+from twin.config.scenario import load_scenario
+from twin.engine.kernel import N_CH
+from twin.engine.run import create_simulation
 
 
 def main() -> None:
@@ -31,7 +31,7 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=2.0, help="simulated time per measurement")
     ap.add_argument("--all", action="store_true", help="every shipped scenario")
     args = ap.parse_args()
-    from twin.scenario import list_scenarios
+    from twin.config.scenario import list_scenarios
 
     names = sorted(list_scenarios()) if args.all else args.scenario
     for name in names:

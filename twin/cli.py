@@ -11,7 +11,7 @@ import os
 import sys
 from pathlib import Path
 
-from twin.errors import TwinError
+from twin.core.errors import TwinError
 
 __all__ = ["main"]
 
@@ -115,7 +115,7 @@ def format_summary(summary: dict) -> str:
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
-    from twin.scenario import list_scenarios, load_scenario
+    from twin.config.scenario import list_scenarios, load_scenario
 
     for name, path in list_scenarios().items():
         try:
@@ -127,8 +127,8 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from twin.rig.simulation import create_simulation
-    from twin.scenario import load_scenario
+    from twin.config.scenario import load_scenario
+    from twin.engine.run import create_simulation
     from twin.viz.plots import plot_run
 
     sc = load_scenario(args.scenario, args.set)
@@ -189,7 +189,7 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
 
     from twin.analysis.calibration import CalibrationData
     from twin.analysis.dut_calibration import DEFAULT_SPECS, calibrate_dut, data_from_results
-    from twin.scenario import parse_overrides
+    from twin.config.scenario import parse_overrides
 
     src = Path(args.source)
     if src.is_dir():
@@ -226,7 +226,7 @@ def _cmd_analyze_linear(args: argparse.Namespace) -> int:
         plant_response,
         station_mechanics,
     )
-    from twin.scenario import list_scenarios, load_scenario
+    from twin.config.scenario import list_scenarios, load_scenario
 
     name = args.target
     if name not in list_scenarios() and not name.endswith(".toml"):
@@ -280,7 +280,7 @@ def _cmd_analyze_sweep(args: argparse.Namespace) -> int:
     from twin.analysis.design import F_HZ, bode_figure
     from twin.analysis.linear import disturbance_response, plant_response, station_mechanics
     from twin.analysis.sweep import stepped_sine
-    from twin.scenario import load_scenario, parse_overrides
+    from twin.config.scenario import load_scenario, parse_overrides
 
     over = parse_overrides(args.set)
     sc = load_scenario(args.scenario, over)

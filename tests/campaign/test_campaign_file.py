@@ -9,7 +9,7 @@ from campaign_cases import BASE
 from twin.campaign import CampaignError, load_campaign, run_campaign
 from twin.campaign.spec import Distribution, scenario_keys
 from twin.cli import main
-from twin.scenario import load_scenario
+from twin.config.scenario import load_scenario
 
 
 def test_base_campaign_cases(write_campaign):

@@ -309,12 +309,12 @@ def test_failed_cases_are_recorded_and_retried_on_request(tmp_path):
 
 
 def test_exception_in_a_case_is_recorded(tmp_path, monkeypatch):
-    import twin.rig.simulation
+    import twin.engine.run
 
     def boom(sc):
         raise RuntimeError("kernel exploded\nsecond line")
 
-    monkeypatch.setattr(twin.rig.simulation, "create_simulation", boom)
+    monkeypatch.setattr(twin.engine.run, "create_simulation", boom)
     f = tmp_path / "c.toml"
     f.write_text(BASE)
     camp = load_campaign(f)

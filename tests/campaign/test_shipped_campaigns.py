@@ -9,7 +9,7 @@ import pytest
 
 from twin.campaign import load_campaign, metric_value, run_case
 from twin.campaign.runner import _task
-from twin.results import read_summary
+from twin.io.results import read_summary
 
 CAMPAIGNS = sorted((Path(__file__).resolve().parents[2] / "campaigns").glob("*.toml"))
 # a short stand-in for the first case: long enough for every metric to exist (the mission's

@@ -2,8 +2,8 @@
 
 import pytest
 
-from twin.rig.simulation import Simulation
-from twin.scenario import load_scenario
+from twin.config.scenario import load_scenario
+from twin.engine.run import Simulation
 
 
 @pytest.fixture

@@ -45,8 +45,8 @@ VARIANTS = {
 
 @pytest.fixture(scope="module", params=sorted(VARIANTS))
 def moving_run(tmp_path_factory, request):
-    from twin.rig.simulation import Simulation
-    from twin.scenario import load_scenario
+    from twin.config.scenario import load_scenario
+    from twin.engine.run import Simulation
 
     over, mass_tol, power_tol = VARIANTS[request.param]
     sim = Simulation(load_scenario("cylinder-open-loop", over))

@@ -13,7 +13,7 @@ import pytest
 
 import twin
 from twin.analysis.faults import LOADER_FAULT_CASES, LOADER_FAULT_TIME_S, run_loader_fault_case
-from twin.errors import ScenarioError
+from twin.core.errors import ScenarioError
 
 DT = 1.0e-4
 STOP_RAD = 0.35  # twin/mjcf/stick/stick.xml

@@ -4,7 +4,7 @@ convergence with the physics step, determinism."""
 import numpy as np
 import pytest
 
-from twin.analysis.static import locked_steady_state_error
+from twin.hydraulics.steady import locked_steady_state_error
 
 AL_RESPONSE_S = 3.5e-3  # [AL] 5.2: "a similar response time of around 3.5 ms" on both sides
 # The twin gives t63 = 3.0 to 3.3 ms (see the closing note of issue 2): its linear design has
@@ -20,8 +20,8 @@ OVERSHOOT_TOL_PCT = 1.0  # change of overshoot [percentage points] when it is ha
 
 @pytest.fixture(scope="module")
 def locked(tmp_path_factory):
-    from twin.rig.simulation import Simulation
-    from twin.scenario import load_scenario
+    from twin.config.scenario import load_scenario
+    from twin.engine.run import Simulation
 
     sc = load_scenario("ema-locked-step")
     out = Simulation(sc).run(tmp_path_factory.mktemp("locked"))
@@ -52,8 +52,8 @@ def test_halving_the_physics_step_changes_little(locked, tmp_path):
     and the change halves each time, i.e. the coupled scheme converges at first order (the
     hydraulic force is held over each MuJoCo step). Measured: t63 +0.8 %, overshoot +0.4 pt,
     max force change 123 N then 55 N for the 8 kN step."""
-    from twin.rig.simulation import Simulation
-    from twin.scenario import load_scenario
+    from twin.config.scenario import load_scenario
+    from twin.engine.run import Simulation
 
     _, res1, summ1 = locked
     runs = [(res1, summ1)]
@@ -75,8 +75,8 @@ def test_halving_the_physics_step_changes_little(locked, tmp_path):
 
 
 def test_same_scenario_same_bits(locked, tmp_path):
-    from twin.rig.simulation import Simulation
-    from twin.scenario import load_scenario
+    from twin.config.scenario import load_scenario
+    from twin.engine.run import Simulation
 
     _, res1, _ = locked
     res2 = Simulation(load_scenario("ema-locked-step")).run(tmp_path).results

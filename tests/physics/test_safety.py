@@ -11,7 +11,7 @@ import pytest
 
 import twin
 from twin.analysis.faults import FAULT_CASES, FAULT_TIME_S, run_fault_case
-from twin.errors import ScenarioError
+from twin.core.errors import ScenarioError
 from twin.hydraulics.circuit import (
     D_QA,
     D_QCP,

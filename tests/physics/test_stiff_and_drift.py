@@ -11,9 +11,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from twin.analysis.static import valve_port_flows
 from twin.hydraulics.circuit import S_PA, S_PB, CircuitParams, run_circuit
 from twin.hydraulics.params import CylinderParams, OilParams
+from twin.hydraulics.steady import valve_port_flows
 
 DT = 1e-4
 

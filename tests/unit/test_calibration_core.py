@@ -26,7 +26,7 @@ from twin.analysis.calibration import (
     fit,
     rms_error,
 )
-from twin.errors import ParameterError, TwinError
+from twin.core.errors import ParameterError, TwinError
 
 GAIN_1_S = 20.0  # K, bandwidth 3.2 Hz
 RATE_LIMIT_M_S = 0.05  # v_max

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import twin
-from twin.results import load_results, read_summary
+from twin.io.results import load_results, read_summary
 
 SCENARIO = "ema-locked-step"
 CHUNK_S = 0.05  # compiled-loop chunk; the writer flushes every 4096 rows (0.41 s at 10 kHz)

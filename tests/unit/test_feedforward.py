@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 
-from twin.analysis.static import valve_port_flows
 from twin.controllers.feedforward import (
     FeedForwardParams,
     ff_command,
@@ -12,6 +11,7 @@ from twin.controllers.feedforward import (
 )
 from twin.hydraulics.circuit import CircuitParams
 from twin.hydraulics.params import ServoValveParams
+from twin.hydraulics.steady import valve_port_flows
 
 
 def test_inverse_flow_fit_of_the_critically_lapped_valve_is_exact():

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from twin import mjcf
-from twin.errors import ParameterError
+from twin.core.errors import ParameterError
 from twin.mjcf import (
     MJCF_DIR,
     STATION_NAMES,

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from twin.analysis.optimize import SCIPY_METHODS, complex_rf, minimize
-from twin.errors import ParameterError
+from twin.core.errors import ParameterError
 
 
 def rosenbrock(x):

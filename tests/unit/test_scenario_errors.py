@@ -6,8 +6,8 @@ import sys
 
 import pytest
 
-from twin.errors import ScenarioError
-from twin.scenario import load_scenario
+from twin.config.scenario import load_scenario
+from twin.core.errors import ScenarioError
 
 BASE = """
 name = "bad"

@@ -18,9 +18,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from twin.analysis.faults import FAULT_CASES
-from twin.errors import ParameterError, ScenarioError
-from twin.rig.safety import EVENT_KINDS
-from twin.scenario import list_scenarios, load_scenario, scenario_from_dict
+from twin.config.scenario import list_scenarios, load_scenario, scenario_from_dict
+from twin.core.errors import ParameterError, ScenarioError
+from twin.safety.supervisor import EVENT_KINDS
 
 # a hang fails the example; validation takes milliseconds, the margin is for a loaded CI machine
 DEADLINE = timedelta(seconds=20)
@@ -141,8 +141,8 @@ def test_extreme_values_in_every_field_validate_or_run(tmp_path, name):
     and to 1e12, one at a time: the scenario is refused with a clear error, or it builds and a
     4 ms run ends as 'completed' or 'diverged' (the instability monitor), never with another
     exception. (Missions are left out: JSBSim's start makes each case a second.)"""
-    from twin.rig.simulation import create_simulation
-    from twin.scenario import _merge_defaults
+    from twin.config.scenario import _merge_defaults
+    from twin.engine.run import create_simulation
 
     full = _merge_defaults(copy.deepcopy(BASE[name]))
     statuses: dict[str, int] = {}
@@ -213,7 +213,7 @@ def event_lists(draw) -> Any:
 def test_random_fault_events_give_clear_errors_or_a_clean_ending(tmp_path, events):
     """[[events]] with random kinds, fields and values: refused with a clear error, or a 3 ms
     run (events at 0-10 ms) that ends completed, tripped or diverged."""
-    from twin.rig.simulation import create_simulation
+    from twin.engine.run import create_simulation
 
     d = copy.deepcopy(BASE["ema-safety"])
     d["events"] = events

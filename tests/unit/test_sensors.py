@@ -1,11 +1,11 @@
-"""Sensor models: bandwidth, band-limited noise level, quantisation, offset (twin.sensors)."""
+"""Sensor models: bandwidth, band-limited noise level, quantisation, offset."""
 
 import math
 
 import numpy as np
 import pytest
 
-from twin.sensors import (
+from twin.sensors.models import (
     SEN_LC,
     LoadCellSensorParams,
     SensorSet,

@@ -5,8 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from twin.analysis.static import valve_port_flows
-from twin.errors import ParameterError
+from twin.core.errors import ParameterError
 from twin.hydraulics.circuit import CircuitParams
 from twin.hydraulics.params import ServoValveParams, SupplyParams
 from twin.hydraulics.servo_valve import (
@@ -14,6 +13,7 @@ from twin.hydraulics.servo_valve import (
     spool_response,
     spool_transfer_function,
 )
+from twin.hydraulics.steady import valve_port_flows
 
 L_PER_MIN = 1e-3 / 60
 
@@ -63,7 +63,7 @@ def test_flow_odd_in_spool_position(underlap, xs, pl_pa):
 def test_null_leakage_at_rated_pressure():
     p = _circuit(ps_pa=210e5 + 1e5, pt_pa=1e5)
     # blocked ports at null: leakage supply -> A -> return and supply -> B -> return
-    from twin.analysis.static import locked_equilibrium
+    from twin.hydraulics.steady import locked_equilibrium
 
     xs, pa, _pb = locked_equilibrium(p, 0.0)
     assert xs == pytest.approx(0.0, abs=1e-12)

@@ -1,10 +1,10 @@
-"""The shared trip log of both supervisors (:class:`twin.results.TripLog`)."""
+"""The shared trip log of both supervisors (:class:`twin.io.results.TripLog`)."""
 
 import json
 
 import numpy as np
 
-from twin.results import TripLog
+from twin.io.results import TripLog
 
 
 def _entry(r):

@@ -113,8 +113,8 @@ def test_mp4_replay_renders_offscreen(mission_run, tmp_path):
 
 
 def test_live_view_follows_a_run(tmp_path):
-    from twin.rig.simulation import create_simulation
-    from twin.scenario import load_scenario
+    from twin.config.scenario import load_scenario
+    from twin.engine.run import create_simulation
 
     sim = create_simulation(load_scenario("ema-locked-step"))
     view = LiveView(sim.model, rate_hz=50.0)

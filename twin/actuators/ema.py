@@ -34,10 +34,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
-from twin.params import ParamSet, param
+from twin.core.jit import njit
+from twin.core.params import ParamSet, param
 
 __all__ = ["EMAParams", "cascade_current", "ema_control", "pack_ema"]
 
@@ -90,7 +90,7 @@ def pack_ema(p: EMAParams) -> np.ndarray:
     return e
 
 
-@numba.njit(cache=True)
+@njit
 def cascade_current(lead, kx, wmax, kw, kwi, imax, x_cmd, x, w, integ, dt):
     """The EMA's cascade: position P -> speed command (limited) -> speed PI -> current
     (limited, conditional integration). Returns (current [A], new integral, speed command)."""
@@ -107,7 +107,7 @@ def cascade_current(lead, kx, wmax, kw, kwi, imax, x_cmd, x, w, integ, dt):
     return i, integ, wcmd
 
 
-@numba.njit(cache=True)
+@njit
 def ema_control(e, s, x_cmd, x, w, dt) -> float:
     """Cascade controller tick: motor torque [N m] from position command and measurements.
 

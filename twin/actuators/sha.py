@@ -24,12 +24,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numba
 import numpy as np
 
+from twin.core.jit import njit
+from twin.core.params import ParamSet, param
 from twin.hydraulics.circuit import CircuitParams
 from twin.hydraulics.params import CylinderParams, ServoValveParams, SupplyParams
-from twin.params import ParamSet, param
 
 __all__ = [
     "SHAControllerParams",
@@ -116,7 +116,7 @@ def pack_sha_controller(p: SHAControllerParams) -> np.ndarray:
     return np.array([p.position_gain_1_m, p.command_limit])
 
 
-@numba.njit(cache=True)
+@njit
 def sha_control(c, x_cmd, x) -> float:
     """Valve command [1] of the SHA's position loop."""
     u = c[0] * (x_cmd - x)

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from twin.analysis.optimize import SCIPY_METHODS, minimize
-from twin.errors import ParameterError, TwinError
+from twin.core.errors import ParameterError, TwinError
 
 __all__ = [
     "CSV_COLUMNS",

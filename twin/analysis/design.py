@@ -17,8 +17,8 @@ from twin.analysis.linear import (
     station_mechanics,
     tune_gain,
 )
+from twin.core.params import replace_checked
 from twin.hydraulics.circuit import CircuitParams
-from twin.params import replace_checked
 
 __all__ = [
     "BASIC_VOLUME_M3",

@@ -17,8 +17,8 @@ import numpy as np
 
 from twin.analysis.calibration import CalibrationData, CalibrationResult, ParameterSpec, fit
 from twin.controllers.feedforward import EMAModelParams, SHAModelParams, simulate_dut_model
-from twin.errors import TwinError
-from twin.params import replace_checked
+from twin.core.errors import TwinError
+from twin.core.params import replace_checked
 
 __all__ = ["DEFAULT_SPECS", "calibrate_dut", "data_from_results", "model_params"]
 
@@ -56,7 +56,7 @@ def model_params(model: str, values: dict[str, float], base: Any = None) -> Any:
 def data_from_results(run_dir: str | Path, station: str | None = None) -> CalibrationData:
     """Calibration data from a twin results directory: time, DUT command, DUT position and the
     load on the DUT (``dut_load``, opposing extension)."""
-    from twin.results import load_results
+    from twin.io.results import load_results
 
     res = load_results(run_dir)
     st = station or res.attrs.get("stations", "ema").split(",")[0]

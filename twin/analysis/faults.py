@@ -7,7 +7,7 @@ own overrides. ``fault_table()`` runs them all; ``tests/physics/test_safety.py``
 row; ``scripts/fault_table.py`` prints the table of the closing note.
 
 The control loader has its own catalogue, ``LOADER_FAULT_CASES`` on ``stick-safety`` (a 10 N
-push 0.2-0.7 s, the fault at 0.5 s; its supervisor in :mod:`twin.rig.loader_safety`),
+push 0.2-0.7 s, the fault at 0.5 s; its supervisor in :mod:`twin.safety.loader_supervisor`),
 asserted by ``tests/physics/test_loader_safety.py``.
 """
 
@@ -236,7 +236,7 @@ def run_loader_fault_case(
     """Run one loader case; returns its row: trip cause, delay after the fault, peak stick
     angle after the fault against the stops, peak motor torque from the trip on, status."""
     import twin
-    from twin.rig.stick import STICK_STOP_RAD
+    from twin.experiments.stick import STICK_STOP_RAD
 
     _, out, first, row = _run_case(LOADER_BASE_SCENARIO, LOADER_FAULT_TIME_S,
                                    "loader_safety.enabled", case, supervisor, out_dir)  # fmt: skip

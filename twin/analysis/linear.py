@@ -32,9 +32,9 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from twin.analysis.static import valve_port_flows
 from twin.hydraulics.circuit import CircuitParams
 from twin.hydraulics.servo_valve import spool_transfer_function
+from twin.hydraulics.steady import flow_gains, load_flow
 
 __all__ = [
     "LoopMargins",
@@ -42,7 +42,6 @@ __all__ = [
     "StationMechanics",
     "disturbance_response",
     "feedback_response",
-    "flow_gains",
     "loop_margins",
     "operating_point",
     "plant_response",
@@ -50,27 +49,6 @@ __all__ = [
     "station_transfer_functions",
     "tune_gain",
 ]
-
-
-def _load_flow(p: CircuitParams, xs: float, pl: float) -> float:
-    mid = 0.5 * (p.supply.supply_pressure_pa + p.supply.return_pressure_pa)
-    qa, qb = valve_port_flows(p, xs, mid + 0.5 * pl, mid - 0.5 * pl)
-    return 0.5 * (qa - qb)
-
-
-def flow_gains(
-    p: CircuitParams, load_pressure_pa: float = 0.0, spool: float = 0.0
-) -> tuple[float, float]:
-    """K_q [m^3/s per unit command] and K_c [m^3/(s Pa)] at an operating point (K_c includes
-    the cylinder's internal leakage)."""
-    dx = 1e-6
-    dp = 1e3
-    kq = (_load_flow(p, spool + dx, load_pressure_pa) - _load_flow(p, spool - dx, load_pressure_pa)
-          ) / (2 * dx)  # fmt: skip
-    kc = -(_load_flow(p, spool, load_pressure_pa + dp) - _load_flow(p, spool, load_pressure_pa - dp)
-           ) / (2 * dp)  # fmt: skip
-    kc += p.cylinder.internal_leakage_m3_s_pa
-    return kq, kc
 
 
 @dataclass(frozen=True)
@@ -101,10 +79,10 @@ def operating_point(
     lim = p.valve.spool_limit
 
     def res(x: float) -> float:
-        return _load_flow(p, x, load_pressure_pa) - need
+        return load_flow(p, x, load_pressure_pa) - need
 
     if res(-lim) > 0 or res(lim) < 0:
-        from twin.errors import ParameterError
+        from twin.core.errors import ParameterError
 
         raise ParameterError(
             f"operating point P_L = {load_pressure_pa!r} Pa, v = {piston_speed_m_s!r} m/s: "
@@ -143,8 +121,8 @@ def station_mechanics(scenario) -> StationMechanics:
     """The mechanics of a scenario's station, read from its MJCF and parameters (one source)."""
     import mujoco
 
+    from twin.engine.build import load_cell_damping_n_s_m
     from twin.mjcf import load_model
-    from twin.rig.station import load_cell_damping_n_s_m
 
     m = load_model(scenario.station)
     name = "load_rod" if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "load_rod") >= 0 else "rod"

@@ -63,7 +63,7 @@ import numpy as np
 from scipy import optimize as _sopt
 from scipy.optimize import OptimizeResult
 
-from twin.errors import ParameterError
+from twin.core.errors import ParameterError
 
 __all__ = ["SCIPY_METHODS", "OptimizeResult", "complex_rf", "minimize"]
 

@@ -56,8 +56,8 @@ def stepped_sine(
     ``amplitude``: force amplitude [N] (command path, default 1 kN) or DUT position amplitude
     [m] (disturbance path, default 0.2 mm).
     """
-    from twin.rig.simulation import Simulation
-    from twin.scenario import load_scenario
+    from twin.config.scenario import load_scenario
+    from twin.engine.run import Simulation
 
     base = dict(overrides or {})
     resp, clo = [], []

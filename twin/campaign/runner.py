@@ -63,9 +63,9 @@ def run_case(task: dict[str, Any]) -> dict[str, Any]:
     """Run one case (in a worker): load the scenario with the case's overrides, run it into
     the case directory, write ``case.json``. Never raises for a failing case: the record says
     how it failed."""
-    from twin.errors import TwinError
-    from twin.rig.simulation import create_simulation
-    from twin.scenario import load_scenario
+    from twin.config.scenario import load_scenario
+    from twin.core.errors import TwinError
+    from twin.engine.run import create_simulation
 
     cdir = Path(task["case_dir"])
     if cdir.exists():

@@ -49,8 +49,8 @@ from typing import Any
 import numpy as np
 from scipy.special import ndtr, ndtri
 
-from twin.errors import ScenarioError
-from twin.scenario import Scenario, load_scenario
+from twin.config.scenario import Scenario, load_scenario
+from twin.core.errors import ScenarioError
 
 __all__ = [
     "DISTRIBUTIONS",

@@ -41,14 +41,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
 from twin.actuators.ema import cascade_current
-from twin.analysis.static import valve_port_flows
+from twin.core.jit import njit
+from twin.core.params import ParamSet, param
 from twin.hydraulics.circuit import CircuitParams
 from twin.hydraulics.params import SupplyParams
-from twin.params import ParamSet, param
+from twin.hydraulics.steady import valve_port_flows
 
 __all__ = [
     "EMAModelParams",
@@ -196,7 +196,7 @@ def pack_feedforward(
     f[F_FBMEAS] = 1.0 if ff.position_feedback == "measured" else 0.0
     f[F_DELAY] = ff.command_delay_s / control_dt_s
     if f[F_DELAY] > FF_DELAY_LEN - 3:
-        from twin.errors import ParameterError
+        from twin.core.errors import ParameterError
 
         raise ParameterError(
             f"FeedForwardParams.command_delay_s = {ff.command_delay_s!r} s: at most "
@@ -231,7 +231,7 @@ def pack_feedforward(
     return f
 
 
-@numba.njit(cache=True)
+@njit
 def speed_estimate(f, fs, x_cmd, x_meas, load_n, dt) -> float:
     """Advance the DUT model one control step; returns the estimated DUT speed [m/s].
 
@@ -280,7 +280,7 @@ def speed_estimate(f, fs, x_cmd, x_meas, load_n, dt) -> float:
     return v
 
 
-@numba.njit(cache=True)
+@njit
 def ff_command(f, v_dut, p_load) -> float:
     """Feed-forward valve command [1] from the estimated DUT speed and the load pressure."""
     v_load = f[F_RATIO] * v_dut
@@ -291,7 +291,7 @@ def ff_command(f, v_dut, p_load) -> float:
     return f[F_GAIN] * u + f[F_BIAS]
 
 
-@numba.njit(cache=True)
+@njit
 def _simulate_model(f, x_cmd, load_n, dt, every):
     n = x_cmd.shape[0]
     fs = np.zeros(N_FS)
@@ -340,7 +340,7 @@ def simulate_dut_model(
     t = np.asarray(time_s, dtype=float)
     dt = float(np.median(np.diff(t)))
     if np.max(np.abs(np.diff(t) - dt)) > 1e-6 * dt:
-        from twin.errors import ParameterError
+        from twin.core.errors import ParameterError
 
         raise ParameterError("time_s: the DUT model needs a uniform time base")
     ff = FeedForwardParams(enabled=True, position_feedback="model")

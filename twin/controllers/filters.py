@@ -41,12 +41,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
-from twin.analysis.static import valve_port_flows
+from twin.core.jit import njit
+from twin.core.params import ParamSet, param
 from twin.hydraulics.circuit import CircuitParams
-from twin.params import ParamSet, param
+from twin.hydraulics.steady import valve_port_flows
 
 __all__ = [
     "EKFParams",
@@ -139,7 +139,7 @@ def ekf_initial_state(load_pressure_pa: float = 0.0) -> np.ndarray:
     return s
 
 
-@numba.njit(cache=True)
+@njit
 def ekf_step(k, s, u1, u2, z) -> float:
     """One predict (inputs u1 [1], u2 [m/s]) and update (z = measured P_L [Pa]) of the EKF;
     returns the filtered load pressure [Pa]. ``s`` (N_KS,) is updated in place."""
@@ -193,7 +193,7 @@ def ekf_step(k, s, u1, u2, z) -> float:
     return nx2
 
 
-@numba.njit(cache=True)
+@njit
 def mix_step(state, i, alpha, f_lc, f_p) -> float:
     """Complementary mix: f_p + LP(f_lc - f_p); ``state[i]`` holds the low-pass output."""
     state[i] += alpha * (f_lc - f_p - state[i])

@@ -23,10 +23,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
-from twin.params import ParamSet, param
+from twin.core.jit import njit
+from twin.core.params import ParamSet, param
 
 __all__ = ["ForceControllerParams", "force_command", "pack_force_controller"]
 
@@ -92,7 +92,7 @@ def pack_force_controller(
     return c
 
 
-@numba.njit(cache=True)
+@njit
 def force_command(c, reference, measured, u_ff) -> float:
     """Valve command [1]: P control on the force error [N] plus the feed-forward command
     ``u_ff`` [1], saturated; in open loop the reference itself is the command."""

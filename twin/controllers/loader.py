@@ -43,10 +43,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
-from twin.params import ParamSet, param
+from twin.core.jit import njit
+from twin.core.params import ParamSet, param
 
 __all__ = [
     "DIControllerParams",
@@ -167,7 +167,7 @@ def pack_loader(stick: StickParams, model: ModelStickParams, di: DIControllerPar
     return row
 
 
-@numba.njit(cache=True)
+@njit
 def table_lookup(table, w) -> float:
     """Friction torque [N m] from the table (speeds table[0], torques table[1]), linear."""
     ws = table[0]
@@ -187,7 +187,7 @@ def table_lookup(table, w) -> float:
     return table[1, lo] + f * (table[1, hi] - table[1, lo])
 
 
-@numba.njit(cache=True)
+@njit
 def di_step(row, st, table, theta_m, t_pilot_m, qbar, alpha_t_rel, i_open, dt) -> float:
     """One control tick of the control loader: model, rate filter, friction estimate, DI;
     returns the motor current [A] (saturated)."""
@@ -240,7 +240,7 @@ def di_step(row, st, table, theta_m, t_pilot_m, qbar, alpha_t_rel, i_open, dt) -
     return i
 
 
-@numba.njit(cache=True)
+@njit
 def stribeck_excess(row, w) -> float:
     """Stribeck part of the gearbox friction [N m] (the Coulomb part is MuJoCo's)."""
     r = w / row[L_WS]

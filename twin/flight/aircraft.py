@@ -25,7 +25,7 @@ from pathlib import Path
 
 import jsbsim
 
-from twin.errors import TwinError
+from twin.core.errors import TwinError
 
 __all__ = ["SURFACES", "FlightState", "JSBSimAircraft", "patched_aircraft_root"]
 

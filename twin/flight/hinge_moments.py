@@ -28,7 +28,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from twin.params import ParamSet, param
+from twin.core.params import ParamSet, param
 
 __all__ = ["SurfaceParams", "hinge_moment", "load_reference"]
 

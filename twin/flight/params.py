@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from twin.core.params import ParamSet, param
 from twin.flight.hinge_moments import SurfaceParams
-from twin.params import ParamSet, param
 
 __all__ = ["FlightParams", "ManoeuvreParams", "default_surfaces"]
 

@@ -8,7 +8,7 @@ through the by-pass orifice, :math:`q_b = K_b\,g(p - p_T)` with the regularised 
 :mod:`.orifice`; :math:`K_b` reproduces ``open_flow_m3_s`` at ``open_pressure_drop_pa``. The
 actuator under test then only feels the by-pass throttling of the load cylinder.
 
-States: the energised flag (the command, from the rig supervisor :mod:`twin.rig.safety`) and
+States: the energised flag (the command, from the rig supervisor :mod:`twin.safety.supervisor`) and
 the opening :math:`b \in [0, 1]`, which follows the command at the constant rate
 :math:`1/T_{sw}` (``switching_time_s``; 0 = instantaneous). While it switches the servo-valve
 ports are connected through :math:`1 - b` and the by-pass orifice through :math:`b`

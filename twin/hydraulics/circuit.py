@@ -27,7 +27,7 @@ sub-steps, and is first-order accurate. The rod velocity enters explicitly.
 floor adds is kept as the chamber's void (released gas and vapour, state ``S_VCAV_*``), which
 later compression must close before the pressure can rise again (the oil itself stays
 conserved). A memoryless floor would re-pressurise a cavitated chamber at once and stiffen any
-cycle that cavitates (seen against Hopsan's position servo, ``twin/peers``).
+cycle that cavitates (seen against Hopsan's position servo, ``twin/experiments/hopsan``).
 
 Bookkeeping (``DIAG_*``) reports the port flows and losses evaluated at the new pressures so that
 mass and power balances can be checked against the recorded states.
@@ -38,10 +38,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-import numba
 import numpy as np
 
-from twin.errors import ParameterError
+from twin.core.errors import ParameterError
+from twin.core.jit import njit
 from twin.hydraulics.bypass import bypass_coefficient
 from twin.hydraulics.cylinder import chamber_volumes, stribeck_excess_force
 from twin.hydraulics.oil import effective_bulk_modulus
@@ -92,7 +92,7 @@ S_PA, S_PB, S_PS, S_X, S_XD, S_Y, S_UH = 0, 1, 2, 3, 4, 5, 6
 S_PUMP_I, S_PUMP_N, S_VCAV_A, S_VCAV_B, S_BYPASS = 7, 8, 9, 10, 11
 S_PCA, S_PCB, S_QHA, S_QHB, S_PUMP_ANG = 12, 13, 14, 15, 16
 # by-pass opening (0 = closed: servo valve connected; 1 = open: chambers to return) and the
-# injected faults (:mod:`twin.rig.faults`): spool mode and hard-over command, external leak
+# injected faults (:mod:`twin.safety.supervisor`): spool mode and hard-over command, external leak
 # coefficients of the chambers, supply lost and its decay time
 S_BPO, S_SPOOL_FAULT, S_SPOOL_HO, S_LEAK_A, S_LEAK_B, S_SUPPLY_LOST, S_SUPPLY_TAU = (
     17,
@@ -245,7 +245,7 @@ def initial_state(p: CircuitParams, load_pressure_pa: float = 0.0) -> np.ndarray
     return s
 
 
-@numba.njit(cache=True)
+@njit
 def command_push(h, s, buf, k, u) -> None:
     """Store the valve command ``u`` [1] issued at control tick ``k`` (after the hysteresis)."""
     if h[H_HYST] > 0.0:
@@ -255,14 +255,14 @@ def command_push(h, s, buf, k, u) -> None:
         buf[k % buf.shape[0]] = u
 
 
-@numba.njit(cache=True)
+@njit
 def circuit_force(h, s, v) -> float:
     """Rod force [N] from the current pressures (Stribeck excess of the seals included)."""
     f = s[S_PA] * h[H_AA] - s[S_PB] * h[H_AB] - h[H_PATM] * (h[H_AA] - h[H_AB])
     return f - stribeck_excess_force(v, h[H_FC], h[H_FS], h[H_VST], h[H_VSM])
 
 
-@numba.njit(cache=True)
+@njit
 def _flows(h, s, xs, y, x, v, lf, f, jac, d) -> None:
     """Rates f(y) and Jacobian df/dy of the implicit unknowns y (see ``Y_*``), and the
     bookkeeping ``d`` (``D_*``), at rod position ``x`` and velocity ``v``."""
@@ -422,7 +422,7 @@ def _flows(h, s, xs, y, x, v, lf, f, jac, d) -> None:
     d[D_QEXTB] = qxb
 
 
-@numba.njit(cache=True)
+@njit
 def _solve(m, r, n) -> None:
     """Solve m x = r in place (x into r) by Gaussian elimination with partial pivoting."""
     for c in range(n):
@@ -454,7 +454,7 @@ def _solve(m, r, n) -> None:
         r[c] = acc / m[c, c]
 
 
-@numba.njit(cache=True)
+@njit
 def _void_update(s, iv, p_new, pcav, vol, h) -> float:
     """Cavitation with memory: the chamber's void (released gas/vapour) grows by the volume the
     floor adds and must be closed by compression before the pressure rises again."""
@@ -467,7 +467,7 @@ def _void_update(s, iv, p_new, pcav, vol, h) -> float:
     return pcav - void * beta / vol
 
 
-@numba.njit(cache=True)
+@njit
 def circuit_step(h, s, buf, k, x, v, diag, work) -> int:
     """Advance one station's circuit from tick ``k`` to ``k + 1``.
 
@@ -585,7 +585,7 @@ def circuit_step(h, s, buf, k, x, v, diag, work) -> int:
     return 0
 
 
-@numba.njit(cache=True)
+@njit
 def circuit_bookkeeping(h, s, x, v, diag, work) -> None:
     """Fill ``diag`` with the flows, losses, volumes and force at the current state."""
     y = work[0:N_Y]
@@ -602,7 +602,7 @@ def circuit_bookkeeping(h, s, x, v, diag, work) -> None:
 WORK_LEN = 2 * N_Y + 12 + N_D + N_Y * N_Y
 
 
-@numba.njit(cache=True)
+@njit
 def _run_circuit(h, s0, u, x, v, energised, states, diags):
     s = s0.copy()
     buf = np.zeros(DELAY_BUFFER_LEN)
@@ -648,7 +648,7 @@ def run_circuit(
         np.asarray(rod_velocity_m_s, dtype=float), en, states, diags,
     )  # fmt: skip
     if code != 0:
-        from twin.errors import DivergenceError
+        from twin.core.errors import DivergenceError
 
         raise DivergenceError(f"circuit step {k}: code {code} (1 = volume, 2 = non-finite)")
     return states, diags

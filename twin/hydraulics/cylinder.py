@@ -36,18 +36,18 @@ from __future__ import annotations
 
 import math
 
-import numba
+from twin.core.jit import njit
 
 __all__ = ["chamber_volumes", "stribeck_excess_force"]
 
 
-@numba.njit(cache=True)
+@njit
 def chamber_volumes(x, area_a, area_b, stroke, v0a, v0b) -> tuple[float, float]:
     """Chamber volumes [m^3] at rod displacement ``x`` [m]; ``v0*`` are dead + extra volumes."""
     return v0a + area_a * (x + 0.5 * stroke), v0b + area_b * (0.5 * stroke - x)
 
 
-@numba.njit(cache=True)
+@njit
 def stribeck_excess_force(v, f_coulomb, f_static, v_stribeck, v_smooth) -> float:
     """Stribeck part of the seal friction [N] (opposes motion; the Coulomb part is MuJoCo's)."""
     r = v / v_stribeck

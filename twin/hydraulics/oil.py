@@ -19,12 +19,12 @@ from __future__ import annotations
 
 import math
 
-import numba
+from twin.core.jit import njit
 
 __all__ = ["effective_bulk_modulus", "oil_density"]
 
 
-@numba.njit(cache=True)
+@njit
 def effective_bulk_modulus(
     p: float, beta_oil: float, air_fraction: float, n_poly: float, p_atm: float
 ) -> float:

@@ -20,13 +20,14 @@ States: none. Leaves out: cavitation choking of the jet, temperature dependence 
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from twin.core.jit import njit
 
 __all__ = ["orifice_flow", "orifice_shape"]
 
 
-@numba.njit(cache=True, inline="always")
+@njit(inline="always")
 def orifice_shape(dp: float, dp_laminar: float) -> tuple[float, float]:
     """Shape function g(dp) = dp / (dp^2 + dp_l^2)^(1/4) [Pa^0.5] and its derivative dg/ddp.
 
@@ -51,7 +52,7 @@ def orifice_shape(dp: float, dp_laminar: float) -> tuple[float, float]:
     return g, dg
 
 
-@numba.njit(cache=True)
+@njit
 def orifice_flow(coefficient: float, opening: float, dp: float, dp_laminar: float) -> float:
     """Signed volume flow [m^3/s] through an orifice of relative opening ``opening``.
 

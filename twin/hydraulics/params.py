@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from twin.params import ParamSet, param
+from twin.core.params import ParamSet, param
 
 __all__ = [
     "BypassValveParams",
@@ -137,7 +137,7 @@ class CylinderParams(ParamSet):
         0.0,
         "Pa",
         "assumed: cross-port relief valves (A <-> B), a passive force limiter; 0 = none (the "
-        "air-load stations set theirs, twin.scenario.STATION_DEFAULTS)",
+        "air-load stations set theirs, twin.config.scenario.STATION_DEFAULTS)",
         ge=0.0,
     )
     cross_port_relief_conductance_m3_s_pa: float = param(

@@ -44,11 +44,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 import scipy.linalg
 
-from twin.errors import ParameterError
+from twin.core.errors import ParameterError
+from twin.core.jit import njit
 from twin.hydraulics.orifice import orifice_shape
 from twin.hydraulics.params import ServoValveParams
 
@@ -140,7 +140,7 @@ def spool_transfer_function(p: ServoValveParams, f_hz) -> np.ndarray:
     )
 
 
-@numba.njit(cache=True)
+@njit
 def play_operator(u: float, state: float, width: float) -> float:
     """Backlash (play) hysteresis of total width ``width``; returns the new output/state."""
     half = 0.5 * width
@@ -151,7 +151,7 @@ def play_operator(u: float, state: float, width: float) -> float:
     return state
 
 
-@numba.njit(cache=True)
+@njit
 def spool_step(z, phi, g0, g1, ua: float, ub: float, limit: float) -> None:
     """Advance the spool state ``z`` = (x, xdot, y) in place over one step with stroke limit."""
     x0 = z[0]
@@ -170,7 +170,7 @@ def spool_step(z, phi, g0, g1, ua: float, ub: float, limit: float) -> None:
             z[1] = 0.0
 
 
-@numba.njit(cache=True)
+@njit
 def land_flows(xs, ps, pa, pb, pt, k, underlap, a0, dpl, out) -> None:
     """Flows through the four lands and their pressure derivatives.
 
@@ -211,7 +211,7 @@ def land_flows(xs, ps, pa, pb, pt, k, underlap, a0, dpl, out) -> None:
     out[11] = 0.0
 
 
-@numba.njit(cache=True)
+@njit
 def delayed_command(buf, k, every, delay_ticks) -> tuple[float, float]:
     """Delayed command at the start and end of physics step ``k``.
 
@@ -240,7 +240,7 @@ def delayed_command(buf, k, every, delay_ticks) -> tuple[float, float]:
     return out0, out1
 
 
-@numba.njit(cache=True)
+@njit
 def _spool_response(u, phi, g0, g1, delay_steps, hyst, limit, nbuf):
     n = u.shape[0]
     out = np.zeros(n)

@@ -23,12 +23,12 @@ pump leakage.
 
 from __future__ import annotations
 
-import numba
+from twin.core.jit import njit
 
 __all__ = ["accumulator_capacitance", "pump_speed"]
 
 
-@numba.njit(cache=True)
+@njit
 def accumulator_capacitance(ps, gas_volume0, precharge, n_poly) -> float:
     """Gas accumulator capacitance dV/dp [m^3/Pa] at supply pressure ``ps`` [Pa]."""
     if ps <= precharge:
@@ -37,7 +37,7 @@ def accumulator_capacitance(ps, gas_volume0, precharge, n_poly) -> float:
     return vg / (n_poly * ps)
 
 
-@numba.njit(cache=True)
+@njit
 def pump_speed(error_pa, integral, kp, nmax) -> tuple[float, bool]:
     """Regulated pump speed [rev/s] and whether the regulator is saturated."""
     n = kp * error_pa + integral

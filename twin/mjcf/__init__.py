@@ -54,7 +54,7 @@ from types import MappingProxyType
 import mujoco
 import numpy as np
 
-from twin.errors import ParameterError
+from twin.core.errors import ParameterError
 
 __all__ = [
     "LOAD_PREFIX",

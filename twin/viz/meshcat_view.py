@@ -19,7 +19,7 @@ import meshcat.visualizer
 import mujoco
 import numpy as np
 
-from twin.errors import TwinError
+from twin.core.errors import TwinError
 
 __all__ = ["LiveView", "MeshcatScene", "close_visualizer", "start_server", "stop_server"]
 

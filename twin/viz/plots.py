@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from twin.results import Results, load_results, read_summary
+from twin.io.results import Results, load_results, read_summary
 
 __all__ = ["plot_run"]
 
@@ -34,7 +34,7 @@ def _mark_trips(axes, summ: dict, station: str, scale: float = 1.0) -> None:
 def plot_mission(run_dir: Path) -> list[Path]:
     """Mission figures: one per station (force reference against measured force, position
     command against measured position) and one of the flight."""
-    from twin.flight.mission import RIG_STATIONS
+    from twin.experiments.mission import RIG_STATIONS
 
     res = load_results(run_dir)
     summ = read_summary(run_dir)

@@ -16,7 +16,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from twin.errors import TwinError
+from twin.core.errors import TwinError
 
 __all__ = ["export_html", "render_mp4"]
 
@@ -47,7 +47,7 @@ def _signal_panel(run_dir: Path, width: int, height: int):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from twin.results import load_results
+    from twin.io.results import load_results
 
     res = load_results(run_dir)
     st = res.attrs.get("stations", "ema").split(",")[0]

@@ -23,13 +23,13 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from twin.errors import ScenarioError
+from twin.core.errors import ScenarioError
+from twin.engine.build import build_station, stack_stations, station_events
+from twin.engine.kernel import N_CH
+from twin.engine.run import Simulation
 from twin.flight.aircraft import JSBSimAircraft
 from twin.flight.hinge_moments import hinge_moment, load_reference
 from twin.mjcf import load_model
-from twin.rig.kernel import N_CH
-from twin.rig.simulation import Simulation
-from twin.rig.station import build_station, stack_stations, station_events
 
 __all__ = ["RIG_STATIONS", "MissionSimulation"]
 
@@ -69,7 +69,7 @@ _FLIGHT_COLUMNS = (
 def mission_station_scenarios(sc: Any) -> list[tuple[str, Any]]:
     """One validated single-station scenario per rig station (station defaults under the
     mission's shared sections)."""
-    from twin.scenario import scenario_from_dict
+    from twin.config.scenario import scenario_from_dict
 
     base = sc.to_dict()
     out = []

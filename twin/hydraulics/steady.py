@@ -21,7 +21,13 @@ from twin.hydraulics.circuit import CircuitParams
 from twin.hydraulics.orifice import orifice_flow_array
 from twin.hydraulics.servo_valve import valve_coefficients
 
-__all__ = ["locked_equilibrium", "locked_steady_state_error", "valve_port_flows"]
+__all__ = [
+    "flow_gains",
+    "load_flow",
+    "locked_equilibrium",
+    "locked_steady_state_error",
+    "valve_port_flows",
+]
 
 
 def valve_port_flows(p: CircuitParams, xs: float, pa: float, pb: float) -> tuple[float, float]:
@@ -76,3 +82,26 @@ def locked_steady_state_error(p: CircuitParams, gain_1_n: float, force_n: float)
     """Force error [N] a P controller of gain ``gain_1_n`` [1/N] keeps at ``force_n``."""
     xs, _, _ = locked_equilibrium(p, force_n)
     return xs / gain_1_n
+
+
+def load_flow(p: CircuitParams, xs: float, pl: float) -> float:
+    """Load flow q_L = (q_A - q_B)/2 [m^3/s] at spool ``xs`` [1] and load pressure ``pl`` [Pa]
+    (chambers symmetric about the mean of supply and return)."""
+    mid = 0.5 * (p.supply.supply_pressure_pa + p.supply.return_pressure_pa)
+    qa, qb = valve_port_flows(p, xs, mid + 0.5 * pl, mid - 0.5 * pl)
+    return 0.5 * (qa - qb)
+
+
+def flow_gains(
+    p: CircuitParams, load_pressure_pa: float = 0.0, spool: float = 0.0
+) -> tuple[float, float]:
+    """K_q [m^3/s per unit command] and K_c [m^3/(s Pa)] at an operating point (K_c includes
+    the cylinder's internal leakage)."""
+    dx = 1e-6
+    dp = 1e3
+    kq = (load_flow(p, spool + dx, load_pressure_pa) - load_flow(p, spool - dx, load_pressure_pa)
+          ) / (2 * dx)  # fmt: skip
+    kc = -(load_flow(p, spool, load_pressure_pa + dp) - load_flow(p, spool, load_pressure_pa - dp)
+           ) / (2 * dp)  # fmt: skip
+    kc += p.cylinder.internal_leakage_m3_s_pa
+    return kq, kc

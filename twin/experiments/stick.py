@@ -17,7 +17,6 @@ from typing import Any
 
 import jsbsim
 import mujoco
-import numba
 import numpy as np
 
 from twin.controllers.loader import (
@@ -40,11 +39,12 @@ from twin.controllers.loader import (
     pack_loader,
     stribeck_excess,
 )
+from twin.core.jit import njit
+from twin.core.params import ParamSet, param
+from twin.engine.kernel import mj_step_pointer
+from twin.io.results import ResultsWriter, TripLog, load_results, write_summary
 from twin.mjcf import load_model
-from twin.params import ParamSet, param
-from twin.results import ResultsWriter, TripLog, load_results, write_summary
-from twin.rig.kernel import mj_step_pointer
-from twin.rig.loader_safety import (
+from twin.safety.loader_supervisor import (
     ES_NEXT,
     ES_NLOG,
     EV_TICK,
@@ -132,7 +132,7 @@ N_SC = len(STICK_CHANNELS)
 S_IACT = N_LS + 2  # stick state slot: the amplifier's current of the last tick [A]
 
 
-@numba.njit(cache=True)
+@njit
 def _stick_ticks(step, m_addr, d_addr, qpos, qvel, ctrl, qfrc, qfrc_con, ids, row, st, sen,
                  table, force, noise, i_open, qbar, alpha_t, dt, k0, n, log_every, log,
                  flight, vp, svs, flt, ev, evs, trips):  # fmt: skip
@@ -299,8 +299,8 @@ class StickSimulation:
         self.trip_log.collect(self.trips, int(self.evs[ES_NLOG]), entry)
 
     def run(self, out_dir: str | Path) -> Any:
-        from twin.analysis.metrics import scenario_metrics
-        from twin.rig.simulation import RunOutcome
+        from twin.engine.run import RunOutcome
+        from twin.experiments.metrics import scenario_metrics
 
         sc = self.scenario
         out = Path(out_dir)

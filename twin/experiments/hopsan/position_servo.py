@@ -91,7 +91,7 @@ volume a pair of delayed wave variables with impedance :math:`Z_c \propto \beta\
 0.1..0.3 numerical damping filter); the twin advances the pressures by linearly implicit Euler
 with the analytic Jacobian and the mass by MuJoCo's implicitfast Euler, both first order.
 
-Loop order per step (as :mod:`twin.rig.kernel`): measure x_k -> PI -> command into the valve's
+Loop order per step (as :mod:`twin.engine.kernel`): measure x_k -> PI -> command into the valve's
 delay line -> apply the piston force of p_k -> log row k -> ``mj_step`` -> circuit to k+1 with
 the new rod position and velocity.
 
@@ -120,10 +120,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
-import numba
 import numpy as np
 
-from twin.errors import DivergenceError, ParameterError
+from twin.core.errors import DivergenceError, ParameterError
+from twin.core.jit import njit
+from twin.core.params import ParamSet, param
+from twin.engine.kernel import mj_step_pointer
 from twin.hydraulics.circuit import (
     D_QA,
     D_QB,
@@ -156,8 +158,6 @@ from twin.hydraulics.params import (
     SupplyParams,
 )
 from twin.mjcf import load_model
-from twin.params import ParamSet, param
-from twin.rig.kernel import mj_step_pointer
 
 __all__ = [
     "CHANNELS",
@@ -184,7 +184,7 @@ PART = "hopsan_position_servo"
 
 #: Hopsan's own run (HopsanCLI 2.24.0), copied with its provenance.
 HOPSAN_CSV: Path = (
-    Path(__file__).resolve().parents[2]
+    Path(__file__).resolve().parents[3]
     / "assets"
     / "peers"
     / "hopsan-position-servo"
@@ -479,7 +479,7 @@ def pack_position_servo(case: PositionServoCase) -> tuple[np.ndarray, np.ndarray
     return h, s
 
 
-@numba.njit(cache=True)
+@njit
 def _servo_loop(
     step, m_addr, d_addr, qpos, qvel, ctrl, iq, iv, ia, h, s, buf, ref, ctl, n, log, diag, work
 ):

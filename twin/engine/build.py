@@ -17,7 +17,7 @@ import numpy as np
 
 from twin.actuators.ema import N_ES, pack_ema
 from twin.actuators.sha import pack_sha_controller
-from twin.analysis.linear import flow_gains
+from twin.config.scenario import Scenario
 from twin.controllers.feedforward import (
     FF_DELAY_LEN,
     N_FS,
@@ -26,19 +26,8 @@ from twin.controllers.feedforward import (
 )
 from twin.controllers.filters import ekf_initial_state, pack_ekf
 from twin.controllers.force import pack_force_controller
-from twin.errors import ScenarioError
-from twin.hydraulics.circuit import (
-    DELAY_BUFFER_LEN,
-    N_D,
-    S_PA,
-    S_PB,
-    WORK_LEN,
-    circuit_bookkeeping,
-    initial_state,
-    pack_circuit,
-)
-from twin.mjcf import set_ema_drive, station_ids
-from twin.rig.kernel import (
+from twin.core.errors import ScenarioError
+from twin.engine.kernel import (
     DUT_EMA,
     DUT_NONE,
     DUT_SHA,
@@ -62,9 +51,20 @@ from twin.rig.kernel import (
     SP_REF_MODE,
     Packed,
 )
-from twin.rig.safety import MAX_LOG, N_EV, N_FL, N_LOG, N_VS, pack_events, pack_safety
-from twin.scenario import Scenario
-from twin.sensors import N_SEN, SEN_LC, SEN_PA, SEN_PB, SEN_X, pack_sensors
+from twin.hydraulics.circuit import (
+    DELAY_BUFFER_LEN,
+    N_D,
+    S_PA,
+    S_PB,
+    WORK_LEN,
+    circuit_bookkeeping,
+    initial_state,
+    pack_circuit,
+)
+from twin.hydraulics.steady import flow_gains
+from twin.mjcf import set_ema_drive, station_ids
+from twin.safety.supervisor import MAX_LOG, N_EV, N_FL, N_LOG, N_VS, pack_events, pack_safety
+from twin.sensors.models import N_SEN, SEN_LC, SEN_PA, SEN_PB, SEN_X, pack_sensors
 
 __all__ = [
     "StationLayout",
@@ -281,7 +281,7 @@ def build_station(
 
 def stack_stations(rows: list[dict[str, np.ndarray]], events: np.ndarray | None = None) -> Packed:
     """Stack the one-row arrays of several stations into the kernel's :class:`Packed`, with
-    the event schedule (:func:`twin.rig.safety.pack_events`; none by default)."""
+    the event schedule (:func:`twin.safety.supervisor.pack_events`; none by default)."""
     fields = {k: np.ascontiguousarray(np.concatenate([r[k] for r in rows])) for k in rows[0]}
     ev = np.zeros((0, N_EV)) if events is None else np.ascontiguousarray(events, dtype=float)
     return Packed(**fields, work=np.zeros(WORK_LEN), ev=ev, evs=np.zeros(2, dtype=np.int64),

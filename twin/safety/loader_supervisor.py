@@ -2,7 +2,7 @@ r"""Control-loader supervisor and fault injection: the safety chain of the pilot
 
 Equation page
 -------------
-The analogue of the air-load stations' by-pass supervisor (:mod:`twin.rig.safety`) for the
+The analogue of the air-load stations' by-pass supervisor (:mod:`twin.safety.supervisor`) for the
 control loader ([CL], SPEC 3). It runs in the stick's compiled loop at every control tick
 (10 kHz), before the dynamic-inversion controller and independently of it (a separate
 real-time task with its own sensor, the motor encoder), and trips on the first of:
@@ -54,10 +54,10 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar
 
-import numba
 import numpy as np
 
-from twin.params import ParamSet, param
+from twin.core.jit import njit
+from twin.core.params import ParamSet, param
 
 __all__ = [
     "LOADER_CAUSES",
@@ -252,7 +252,7 @@ def pack_loader_events(events: tuple, dt_s: float, p: LoaderSafetyParams,
 
 
 # ---- compiled parts --------------------------------------------------------------------------
-@numba.njit(cache=True)
+@njit
 def loader_sensor_out(flt, s, value) -> float:
     """Output of sensor ``s`` (0 grip force, 1 LVDT) after its injected fault."""
     mode = int(flt[LF_MODE + s])
@@ -267,7 +267,7 @@ def loader_sensor_out(flt, s, value) -> float:
     return flt[LF_VAL + s]  # stuck (value at onset) or the rail
 
 
-@numba.njit(cache=True)
+@njit
 def _log(trips, evs, tick, kind, cause, value, limit, sensor, force, angle):
     n = evs[ES_NLOG]
     if n < trips.shape[0]:
@@ -277,7 +277,7 @@ def _log(trips, evs, tick, kind, cause, value, limit, sensor, force, angle):
     evs[ES_NLOG] = n + 1
 
 
-@numba.njit(cache=True)
+@njit
 def loader_apply_event(e, flt, svs, trips, evs, k, f_m, th_m, force, angle):
     """Apply event row ``e`` at tick ``k`` (``f_m``, ``th_m``: the sensors' outputs before it)."""
     code = int(e[EV_CODE])
@@ -313,14 +313,14 @@ def loader_apply_event(e, flt, svs, trips, evs, k, f_m, th_m, force, angle):
             _log(trips, evs, k, LOG_RESET, T_NONE, 0.0, 0.0, -1, force, angle)
 
 
-@numba.njit(cache=True)
+@njit
 def _trip(svs, trips, evs, k, cause, value, limit, sensor, force, angle):
     svs[LV_CAUSE] = cause
     _log(trips, evs, k, LOG_TRIP, cause, value, limit, sensor, force, angle)
     return cause
 
 
-@numba.njit(cache=True)
+@njit
 def loader_supervise(vp, svs, trips, evs, k, dt, f_m, th_m, th_enc, i_prev, force, angle):
     """One supervisor tick at step ``k``: the grip force and LVDT outputs, the encoder angle
     (at the stick), the amplifier's current of the last tick; ``force``/``angle`` (the true

@@ -22,7 +22,6 @@ import os
 from typing import NamedTuple
 
 import mujoco
-import numba
 import numpy as np
 
 from twin.actuators.ema import ES_I, ema_control
@@ -46,6 +45,7 @@ from twin.controllers.force import (
     FB_PRESSURE,
     force_command,
 )
+from twin.core.jit import njit
 from twin.hydraulics.circuit import (
     D_FHYD,
     D_LOSS_OTHER,
@@ -85,7 +85,7 @@ from twin.hydraulics.circuit import (
     command_push,
 )
 from twin.hydraulics.servo_valve import delayed_command
-from twin.rig.safety import (
+from twin.safety.supervisor import (
     E_OVERRUN,
     ES_NEXT,
     EV_CODE,
@@ -99,7 +99,7 @@ from twin.rig.safety import (
     overrun_start,
     supervise,
 )
-from twin.sensors import SEN_LC, SEN_PA, SEN_PB, SEN_X, sense
+from twin.sensors.models import SEN_LC, SEN_PA, SEN_PB, SEN_X, sense
 
 __all__ = ["STATION_CHANNELS", "Packed", "mj_step_pointer", "run_ticks"]
 
@@ -166,7 +166,7 @@ STATION_CHANNELS = (
     ("p_cb", "Pa", "container B pressure (= chamber B without containers)"),
     ("q_hose_a", "m^3/s", "flow from chamber A into its container"),
     ("q_hose_b", "m^3/s", "flow from chamber B into its container"),
-    ("safety_cause", "1", "rig supervisor: 0 armed, else the latched trip cause (twin.rig.safety)"),
+    ("safety_cause", "1", "rig supervisor: 0 armed, else the latched trip cause"),
     ("bypass_opening", "1", "by-pass valve opening: 0 closed (energised), 1 open"),
     ("q_leak_ext", "m^3/s", "external leakage of both chambers to atmosphere (injected faults)"),
     ("q_cross_relief", "m^3/s", "cross-port relief (force limiter) flow A -> B"),
@@ -233,7 +233,7 @@ def mj_step_pointer():
 M_FLC, M_PA, M_PB, M_X, M_FP, M_FMIX, M_FFB, M_VEST = 0, 1, 2, 3, 4, 5, 6, 7
 
 
-@numba.njit(cache=True)
+@njit
 def _control_tick(pk, i, j, k, kc, qpos, qvel, ref, dt, dtc):
     """Sensors, DUT controller, force reference, feed-forward, feedback filters, the rig
     supervisor and the force controller of station ``i`` at control tick ``kc`` (physics step
@@ -311,7 +311,7 @@ def _control_tick(pk, i, j, k, kc, qpos, qvel, ref, dt, dtc):
     command_push(pk.hp[i], pk.hs[i], pk.bufs[i], kc, pk.ucur[i])
 
 
-@numba.njit(cache=True)
+@njit
 def _supervise(pk, i, k, qpos, qvel, dt, dtc):
     """The rig supervisor of station ``i`` at control tick step ``k`` (reads the outputs the
     sensors last gave)."""
@@ -325,7 +325,7 @@ def _supervise(pk, i, k, qpos, qvel, dt, dtc):
               qvel[ids[I_ROD_DOF]])  # fmt: skip
 
 
-@numba.njit(cache=True)
+@njit
 def _log_row(pk, i, r, qpos, qvel, x_cmd):
     ids = pk.ids[i]
     hs = pk.hs[i]
@@ -396,7 +396,7 @@ def _log_row(pk, i, r, qpos, qvel, x_cmd):
     r[c0 + C_QLEST] = pk.svs[i, VS_LEAK_Q]
 
 
-@numba.njit(cache=True)
+@njit
 def run_ticks(step, m_addr, d_addr, qpos, qvel, ctrl, pk, ref, k0, n_ticks, log_every, log_buf,
               dt, ctrl_every, qlog):  # fmt: skip
     """Run ``n_ticks`` physics steps from step ``k0``; controllers act every ``ctrl_every``

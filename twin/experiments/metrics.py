@@ -66,7 +66,7 @@ def scenario_metrics(sc: Any, res: Any) -> dict[str, Any]:
     st = res.attrs.get("stations", "ema").split(",")[0]
     out: dict[str, Any] = {}
     if sc.kind == "locked_step":
-        from twin.analysis.static import locked_steady_state_error
+        from twin.hydraulics.steady import locked_steady_state_error
 
         y = res[f"{st}.force_meas"]
         times = [*list(sc.reference.times_s), sc.run.duration_s]
@@ -135,7 +135,7 @@ def tracking_metrics(sc: Any, res: Any, st: str) -> dict[str, Any]:
 
 def mission_metrics(sc: Any, res: Any) -> dict[str, Any]:
     """Per station: force tracking, peak load against stall, position tracking; and the flight."""
-    from twin.flight.mission import RIG_STATIONS
+    from twin.experiments.mission import RIG_STATIONS
 
     t = res.time
     fly = res["flight.flight_time"] >= 0.0

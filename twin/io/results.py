@@ -21,7 +21,7 @@ from typing import Any
 import h5py
 import numpy as np
 
-from twin.errors import TwinError
+from twin.core.errors import TwinError
 
 __all__ = [
     "Results",

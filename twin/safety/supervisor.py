@@ -67,10 +67,11 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar
 
-import numba
 import numpy as np
 
-from twin.errors import ScenarioError
+from twin.core.errors import ScenarioError
+from twin.core.jit import njit
+from twin.core.params import ParamSet, param
 from twin.hydraulics.circuit import (
     D_QS,
     D_QT,
@@ -102,8 +103,7 @@ from twin.hydraulics.circuit import (
 )
 from twin.hydraulics.cylinder import chamber_volumes
 from twin.hydraulics.oil import effective_bulk_modulus
-from twin.params import ParamSet, param
-from twin.sensors import N_SEN, SEN_LC, SEN_PA, SEN_PB, SEN_X, SP_RES, SP_STD
+from twin.sensors.models import N_SEN, SEN_LC, SEN_PA, SEN_PB, SEN_X, SP_RES, SP_STD
 
 __all__ = [
     "CAUSES",
@@ -448,7 +448,7 @@ def pack_events(events: tuple, station_names: tuple[str, ...], dt_s: float,
 
 
 # ---- compiled parts --------------------------------------------------------------------------
-@numba.njit(cache=True)
+@njit
 def apply_sensor_fault(flt, i, sensor, value) -> float:
     """The output of sensor ``sensor`` of station ``i`` after its injected fault."""
     mode = int(flt[i, FL_MODE + sensor])
@@ -463,7 +463,7 @@ def apply_sensor_fault(flt, i, sensor, value) -> float:
     return flt[i, FL_VAL + sensor]  # stuck (value at onset) or fixed reading
 
 
-@numba.njit(cache=True)
+@njit
 def apply_event(pk, e, ns):
     """Apply event row ``e``: set fault flags, the E-stop input or reset the latch."""
     code = int(e[EV_CODE])
@@ -514,7 +514,7 @@ def apply_event(pk, e, ns):
                 _log(pk.trips, pk.evs, i, e[EV_TICK], LOG_RESET, T_NONE, 0.0, 0.0, 0.0, -1)
 
 
-@numba.njit(cache=True)
+@njit
 def overrun_start(pk, e, k, ns):
     """A controller overrun from step ``k``: no control ticks for ``e[EV_A]`` steps."""
     st = int(e[EV_STATION])
@@ -523,7 +523,7 @@ def overrun_start(pk, e, k, ns):
         pk.flt[i, FL_OVERRUN_UNTIL] = k + e[EV_A]
 
 
-@numba.njit(cache=True)
+@njit
 def _log(trips, evs, i, tick, kind, cause, dut_force, value, limit, sensor):
     n = evs[ES_NLOG]
     if n < trips.shape[0]:
@@ -539,7 +539,7 @@ def _log(trips, evs, i, tick, kind, cause, dut_force, value, limit, sensor):
     evs[ES_NLOG] = n + 1
 
 
-@numba.njit(cache=True)
+@njit
 def _trip(svs, hs, trips, evs, i, k, cause, dut_force, value, limit, sensor):
     svs[VS_CAUSE] = cause
     svs[VS_TRIP_T] = k
@@ -547,7 +547,7 @@ def _trip(svs, hs, trips, evs, i, k, cause, dut_force, value, limit, sensor):
     _log(trips, evs, i, k, LOG_TRIP, cause, dut_force, value, limit, sensor)
 
 
-@numba.njit(cache=True)
+@njit
 def _leak_rate(svp, svs, hp, diag, pa_m, pb_m, x_rod, v_rod, dtc) -> float:
     """Low-passed oil-balance leak flow [m^3/s] of the load circuit (see the module table)."""
     va, vb = chamber_volumes(x_rod, hp[H_AA], hp[H_AB], hp[H_STROKE], hp[H_VA0], hp[H_VB0])
@@ -570,7 +570,7 @@ def _leak_rate(svp, svs, hp, diag, pa_m, pb_m, x_rod, v_rod, dtc) -> float:
     return svs[VS_LEAK_Q]
 
 
-@numba.njit(cache=True)
+@njit
 def supervise(svp, svs, hs, hp, diag, trips, evs, i, k, dt, dtc, ratio, dut_force_true,
               f_lc_m, pa_m, pb_m, x_m, f_p, err, x_rod, v_rod):  # fmt: skip
     """One supervisor tick of station ``i`` at physics step ``k`` (a control tick): its limits

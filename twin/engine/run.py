@@ -2,7 +2,7 @@
 
 It loads the MJCF, sets the rig parameters onto the model (single source: the scenario's
 parameter sets), packs the flat arrays the compiled loop reads, then runs the loop in chunks:
-each chunk is one call of :func:`twin.rig.kernel.run_ticks` (no Python per tick), after which the
+each chunk is one call of :func:`twin.engine.kernel.run_ticks` (no Python per tick), after which the
 logged rows stream to ``results.h5`` and the run is checked for divergence and MuJoCo warnings.
 """
 
@@ -18,15 +18,10 @@ import h5py
 import mujoco
 import numpy as np
 
-from twin.errors import ScenarioError
-from twin.hydraulics.circuit import (
-    S_PA,
-    S_PB,
-    S_PS,
-)
-from twin.mjcf import load_model
-from twin.results import ResultsWriter, TripLog, load_results, write_summary
-from twin.rig.kernel import (
+from twin.config.scenario import Scenario
+from twin.core.errors import ScenarioError
+from twin.engine.build import build_station, stack_stations, station_events
+from twin.engine.kernel import (
     C_FMEAS,
     C_FREF,
     C_SAFETY,
@@ -39,9 +34,14 @@ from twin.rig.kernel import (
     mj_step_pointer,
     run_ticks,
 )
-from twin.rig.safety import CAUSES, ES_NLOG, LOG_TRIP, SENSOR_NAMES
-from twin.rig.station import build_station, stack_stations, station_events
-from twin.scenario import Scenario
+from twin.hydraulics.circuit import (
+    S_PA,
+    S_PB,
+    S_PS,
+)
+from twin.io.results import ResultsWriter, TripLog, load_results, write_summary
+from twin.mjcf import load_model
+from twin.safety.supervisor import CAUSES, ES_NLOG, LOG_TRIP, SENSOR_NAMES
 
 __all__ = ["RunOutcome", "Simulation", "create_simulation", "reference_signal"]
 
@@ -50,11 +50,11 @@ def create_simulation(scenario: Scenario):
     """The right orchestrator for a scenario: the full rig with the flight model for
     ``kind = "mission"``, a single station otherwise."""
     if scenario.kind == "mission":
-        from twin.flight.mission import MissionSimulation
+        from twin.experiments.mission import MissionSimulation
 
         return MissionSimulation(scenario)
     if scenario.kind == "stick":
-        from twin.rig.stick import StickSimulation
+        from twin.experiments.stick import StickSimulation
 
         return StickSimulation(scenario)
     return Simulation(scenario)
@@ -130,7 +130,7 @@ class Simulation:
     Parameters
     ----------
     scenario : Scenario
-        Validated scenario (:func:`twin.scenario.load_scenario`).
+        Validated scenario (:func:`twin.config.scenario.load_scenario`).
     """
 
     def __init__(self, scenario: Scenario) -> None:
@@ -238,7 +238,7 @@ class Simulation:
         Writes ``out_dir/results.h5`` while running and ``out_dir/summary.json`` at the end,
         whatever the ending. Raises nothing for a divergence: the summary says how it ended.
         """
-        from twin.analysis.metrics import scenario_metrics
+        from twin.experiments.metrics import scenario_metrics
 
         sc = self.scenario
         out = Path(out_dir)

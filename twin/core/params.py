@@ -2,7 +2,7 @@
 
 A parameter set is a frozen dataclass whose fields are declared with :func:`param`, which records
 the SI unit, where the value comes from, and the admissible range. Construction validates every
-field and raises :class:`~twin.errors.ParameterError` naming the field, the value and the unit.
+field and raises :class:`~twin.core.errors.ParameterError` naming the field, the value and the unit.
 Unit conversions happen only at the edges of the twin; everything here is SI, and the unit is part
 of each field name (``piston_area_a_m2``).
 """
@@ -13,7 +13,7 @@ import dataclasses
 import math
 from typing import Any
 
-from twin.errors import ParameterError
+from twin.core.errors import ParameterError
 
 __all__ = ["ParamSet", "describe", "param", "replace_checked"]
 

@@ -2,7 +2,7 @@
 
 A scenario is one TOML file under ``scenarios/``. Every section maps to a validated parameter
 set; unknown keys, wrong types, out-of-range values and inconsistent fields are reported as one
-:class:`~twin.errors.ScenarioError` line naming the key path, the value and the unit.
+:class:`~twin.core.errors.ScenarioError` line naming the key path, the value and the unit.
 """
 
 from __future__ import annotations
@@ -31,7 +31,8 @@ from twin.controllers.loader import (
     ModelStickParams,
     StickParams,
 )
-from twin.errors import ParameterError, ScenarioError
+from twin.core.errors import ParameterError, ScenarioError
+from twin.core.params import ParamSet, param
 from twin.flight.hinge_moments import SurfaceParams
 from twin.flight.params import FlightParams, ManoeuvreParams, default_surfaces
 from twin.hydraulics.circuit import CircuitParams
@@ -42,10 +43,9 @@ from twin.hydraulics.params import (
     ServoValveParams,
     SupplyParams,
 )
-from twin.params import ParamSet, param
-from twin.rig.loader_safety import LOADER_EVENT_KINDS, LoaderEventParams, LoaderSafetyParams
-from twin.rig.safety import EVENT_KINDS, EventParams, SafetyParams
-from twin.sensors import (
+from twin.safety.loader_supervisor import LOADER_EVENT_KINDS, LoaderEventParams, LoaderSafetyParams
+from twin.safety.supervisor import EVENT_KINDS, EventParams, SafetyParams
+from twin.sensors.models import (
     LoadCellSensorParams,
     PositionSensorParams,
     PressureSensorParams,
@@ -290,7 +290,7 @@ class Scenario:
     source: str = ""
 
     def __post_init__(self) -> None:
-        from twin.rig.stick import LoaderFlightParams, PilotForceParams, StickSensorParams
+        from twin.experiments.stick import LoaderFlightParams, PilotForceParams, StickSensorParams
 
         for name, cls in (("pilot", PilotForceParams), ("stick_sensors", StickSensorParams),
                           ("loader_flight", LoaderFlightParams)):  # fmt: skip
@@ -494,7 +494,7 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario
         kw.update(_build_dut(data["dut"]))
     if "feedforward" in data:
         kw.update(_build_ff(data["feedforward"]))
-    from twin.rig.stick import LoaderFlightParams, PilotForceParams, StickSensorParams
+    from twin.experiments.stick import LoaderFlightParams, PilotForceParams, StickSensorParams
 
     for sec, cls in (("pilot", PilotForceParams), ("stick_sensors", StickSensorParams),
                      ("loader_flight", LoaderFlightParams)):  # fmt: skip
