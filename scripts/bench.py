@@ -21,8 +21,8 @@ import mujoco
 import numpy as np
 
 from twin.config.scenario import load_scenario
-from twin.engine.kernel import N_CH
 from twin.engine.run import create_simulation
+from twin.engine.slots import N_CH
 
 
 def main() -> None:

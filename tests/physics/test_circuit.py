@@ -6,19 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from twin.hydraulics.circuit import (
-    D_QBPA,
-    D_QBPB,
-    D_QPUMP,
-    D_QS,
-    D_QSREL,
-    S_PA,
-    S_PS,
-    S_VCAV_A,
-    CircuitParams,
-    initial_state,
-    run_circuit,
-)
+from twin.hydraulics.circuit import CircuitParams, initial_state, run_circuit
 from twin.hydraulics.oil import effective_bulk_modulus
 from twin.hydraulics.orifice import orifice_shape
 from twin.hydraulics.params import (
@@ -27,6 +15,16 @@ from twin.hydraulics.params import (
     OilParams,
     ServoValveParams,
     SupplyParams,
+)
+from twin.hydraulics.slots import (
+    HD_QBPA,
+    HD_QBPB,
+    HD_QPUMP,
+    HD_QS,
+    HD_QSREL,
+    HS_PA,
+    HS_PS,
+    HS_VCAV_A,
 )
 from twin.hydraulics.supply import accumulator_capacitance
 
@@ -49,8 +47,8 @@ def test_chamber_relief_holds_pressure_at_cracking_plus_override():
     x, v = _ramp(n, -0.02)
     s, _ = run_circuit(p, DT, np.zeros(n), x, v)
     expected = cyl.relief_pressure_pa + AREA * 0.02 / cyl.relief_conductance_m3_s_pa
-    assert s[-1, S_PA] == pytest.approx(expected, rel=1e-4)
-    assert s[:, S_PA].max() < expected * 1.001  # no overshoot above the override
+    assert s[-1, HS_PA] == pytest.approx(expected, rel=1e-4)
+    assert s[:, HS_PA].max() < expected * 1.001  # no overshoot above the override
 
 
 def test_cavitation_floor_and_released_gas_volume():
@@ -61,8 +59,8 @@ def test_cavitation_floor_and_released_gas_volume():
     x, v = _ramp(n, 0.02)
     s, _ = run_circuit(p, DT, np.zeros(n), x, v)
     floor = p.oil.cavitation_pressure_pa
-    assert s[:, S_PA].min() == floor
-    cav = s[:, S_VCAV_A]
+    assert s[:, HS_PA].min() == floor
+    cav = s[:, HS_VCAV_A]
     rate = np.diff(cav[-1000:]) / DT
     assert np.all(rate == pytest.approx(AREA * 0.02, rel=1e-3))
 
@@ -84,13 +82,13 @@ def test_bypass_de_energised_vents_chambers_and_damps_motion():
     from twin.hydraulics.bypass import bypass_coefficient
 
     kb = bypass_coefficient(bp, dpl)
-    g, _ = orifice_shape(s[-1, S_PA] - pt, dpl)
+    g, _ = orifice_shape(s[-1, HS_PA] - pt, dpl)
     assert kb * g == pytest.approx(AREA * 0.01, rel=1e-3)
-    assert d[-1, D_QBPA] == pytest.approx(AREA * 0.01, rel=1e-3)
+    assert d[-1, HD_QBPA] == pytest.approx(AREA * 0.01, rel=1e-3)
     # the expanding chamber draws from return through the by-pass (and may cavitate)
-    assert d[-1, D_QBPB] < 0
+    assert d[-1, HD_QBPB] < 0
     # the servo valve, wide open, delivers nothing while the by-pass is de-energised
-    assert np.all(d[:, D_QS] == 0.0)
+    assert np.all(d[:, HD_QS] == 0.0)
 
 
 def test_bypass_rated_flow():
@@ -114,7 +112,7 @@ def test_pump_accumulator_holds_pressure_and_closes_supply_balance():
     v = np.where(on, 0.05, 0.0)
     x = np.cumsum(v) * DT - 0.02
     s, d = run_circuit(p, DT, np.where(on, 0.3, 0.0), x, v)
-    ps = s[:, S_PS]
+    ps = s[:, HS_PS]
     assert ps[-1] == pytest.approx(sup.supply_pressure_pa, rel=2e-3)
     assert ps.min() > 0.97 * sup.supply_pressure_pa  # the accumulator covers the demand step
     beta = p.oil.bulk_modulus_pa
@@ -127,8 +125,8 @@ def test_pump_accumulator_holds_pressure_and_closes_supply_balance():
 
     caps = np.array([cap(pp) for pp in ps])
     stored = np.sum(caps[1:] * np.diff(ps))
-    net = np.sum((d[1:, D_QPUMP] - d[1:, D_QS] - d[1:, D_QSREL]) * DT)
-    exchanged = np.sum(np.abs(d[1:, D_QS]) * DT)
+    net = np.sum((d[1:, HD_QPUMP] - d[1:, HD_QS] - d[1:, HD_QSREL]) * DT)
+    exchanged = np.sum(np.abs(d[1:, HD_QS]) * DT)
     assert abs(stored - net) / exchanged < 1e-3
 
 
@@ -169,15 +167,15 @@ def test_cavitated_chamber_stays_at_the_floor_until_its_void_is_closed():
     x = np.cumsum(v) * DT
     s, _ = run_circuit(p, DT, np.zeros(2 * n), x, v)
     floor = p.oil.cavitation_pressure_pa
-    void_peak = s[n - 1, S_VCAV_A]
+    void_peak = s[n - 1, HS_VCAV_A]
     assert void_peak > 0
     # on the way back, at floor while the void closes
-    closing = np.flatnonzero(s[n:, S_VCAV_A] > 0)
-    assert np.all(s[n + closing, S_PA] == floor)
+    closing = np.flatnonzero(s[n:, HS_VCAV_A] > 0)
+    assert np.all(s[n + closing, HS_PA] == floor)
     # the void closes after the piston has returned by void / A (within a step)
     k_close = n + closing[-1] + 1
     assert (x[n - 1] - x[k_close]) * AREA == pytest.approx(void_peak, abs=AREA * 0.02 * DT * 2)
-    assert s[-1, S_VCAV_A] == 0.0
+    assert s[-1, HS_VCAV_A] == 0.0
 
 
 def test_container_hose_resonance():
@@ -198,12 +196,12 @@ def test_container_hose_resonance():
     c1 = (cyl.dead_volume_a_m3 + AREA * cyl.stroke_m / 2) / beta
     c2 = cyl.extra_volume_a_m3 / beta
     w = math.sqrt((c1 + c2) / (l_h * c1 * c2))
-    pa = s[500:, S_PA] - s[500:, S_PA].mean()
+    pa = s[500:, HS_PA] - s[500:, HS_PA].mean()
     t = np.arange(pa.size) * DT
     zc = np.flatnonzero(np.diff(np.sign(pa)) > 0)
     f = (len(zc) - 1) / (t[zc[-1]] - t[zc[0]])
     assert f == pytest.approx(w / (2 * math.pi), rel=0.02)
     # DC: both nodes end at the same pressure
-    from twin.hydraulics.circuit import S_PCA
+    from twin.hydraulics.circuit import HS_PCA
 
-    assert s[-1, S_PCA] == pytest.approx(s[-1, S_PA], rel=0.01)
+    assert s[-1, HS_PCA] == pytest.approx(s[-1, HS_PA], rel=0.01)

@@ -12,19 +12,9 @@ import pytest
 import twin
 from twin.analysis.faults import FAULT_CASES, FAULT_TIME_S, run_fault_case
 from twin.core.errors import ScenarioError
-from twin.hydraulics.circuit import (
-    D_QA,
-    D_QCP,
-    D_QINT,
-    D_QS,
-    S_BPO,
-    S_PA,
-    S_PB,
-    CircuitParams,
-    initial_state,
-    run_circuit,
-)
+from twin.hydraulics.circuit import CircuitParams, initial_state, run_circuit
 from twin.hydraulics.params import BypassValveParams, CylinderParams
+from twin.hydraulics.slots import HD_QA, HD_QCP, HD_QINT, HD_QS, HS_BPO, HS_PA, HS_PB
 
 DT = 1.0e-4
 
@@ -125,9 +115,9 @@ def test_bypass_opens_linearly_over_its_switching_time():
     s, d = run_circuit(p, DT, np.full(n, 0.5), np.zeros(n), np.zeros(n),
                        energised=np.zeros(n), initial=initial_state(p, 50e5))  # fmt: skip
     k = np.arange(1, n + 1)
-    assert np.allclose(s[:, S_BPO], np.minimum(1.0, k * DT / 0.01), rtol=0, atol=1e-12)
-    assert np.all(d[100:, D_QS] == 0.0)
-    assert d[10, D_QS] != 0.0
+    assert np.allclose(s[:, HS_BPO], np.minimum(1.0, k * DT / 0.01), rtol=0, atol=1e-12)
+    assert np.all(d[100:, HD_QS] == 0.0)
+    assert d[10, HD_QS] != 0.0
 
 
 def test_cross_port_relief_limits_the_load_pressure():
@@ -139,12 +129,12 @@ def test_cross_port_relief_limits_the_load_pressure():
     p = CircuitParams(cylinder=cyl)
     n = 3000
     s, d = run_circuit(p, DT, np.ones(n), np.zeros(n), np.zeros(n))
-    dp = s[-1, S_PA] - s[-1, S_PB]
-    qa = d[-1, D_QA]
+    dp = s[-1, HS_PA] - s[-1, HS_PB]
+    qa = d[-1, HD_QA]
     assert qa > 0
-    assert qa == pytest.approx(d[-1, D_QINT] + d[-1, D_QCP], rel=1e-6)
+    assert qa == pytest.approx(d[-1, HD_QINT] + d[-1, HD_QCP], rel=1e-6)
     over = dp - pcp
-    assert over == pytest.approx(d[-1, D_QCP] / cyl.cross_port_relief_conductance_m3_s_pa,
+    assert over == pytest.approx(d[-1, HD_QCP] / cyl.cross_port_relief_conductance_m3_s_pa,
                                  rel=1e-9)  # fmt: skip
     assert 0.0 < over < 10.0e5
 

@@ -11,8 +11,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from twin.hydraulics.circuit import S_PA, S_PB, CircuitParams, run_circuit
+from twin.hydraulics.circuit import CircuitParams, run_circuit
 from twin.hydraulics.params import CylinderParams, OilParams
+from twin.hydraulics.slots import HS_PA, HS_PB
 from twin.hydraulics.steady import valve_port_flows
 
 DT = 1e-4
@@ -30,10 +31,10 @@ def test_stiff_small_volume_with_leakage_is_stable_and_exact():
     n = 500
     s, _ = run_circuit(p, DT, np.full(n, 0.05), np.zeros(n), np.zeros(n))
     assert np.all(np.isfinite(s[:, :3]))
-    pl = s[:, S_PA] - s[:, S_PB]
+    pl = s[:, HS_PA] - s[:, HS_PB]
     assert np.all(np.diff(pl[10:]) >= -1e-6 * abs(pl[-1]))  # monotone approach, no ringing
     # equilibrium: valve load flow = internal leakage, i.e. q_A(pa, pb) = C_i (pa - pb) = -q_B
-    qa, qb = valve_port_flows(p, s[-1, 3], s[-1, S_PA], s[-1, S_PB])
+    qa, qb = valve_port_flows(p, s[-1, 3], s[-1, HS_PA], s[-1, HS_PB])
     qi = cyl.internal_leakage_m3_s_pa * pl[-1]
     assert qa == pytest.approx(qi, rel=1e-6)
     assert -qb == pytest.approx(qi, rel=1e-6)

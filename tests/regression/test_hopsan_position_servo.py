@@ -37,8 +37,8 @@ import numpy as np
 import pytest
 
 from twin.experiments.hopsan import position_servo as hps
-from twin.hydraulics.circuit import H_K, H_UL
 from twin.hydraulics.servo_valve import land_flows, spool_response
+from twin.hydraulics.slots import HP_K, HP_UL
 from twin.mjcf import load_model
 
 STEP_M = 0.5  # [HMF] Step#y_A
@@ -108,7 +108,7 @@ def test_valve_edges_are_hopsans_turbulent_orifices():
     h, _ = hps.pack_position_servo(c)
     out = np.zeros(12)
     xv, dp = 0.005, 100e5
-    land_flows(xv / c.spool_stroke_m, 200e5, 100e5, 100e5, 1e5, h[H_K], h[H_UL], 0.0,
+    land_flows(xv / c.spool_stroke_m, 200e5, 100e5, 100e5, 1e5, h[HP_K], h[HP_UL], 0.0,
                c.laminar_transition_pressure_pa, out)  # fmt: skip
     q_hopsan = (
         c.discharge_coefficient * math.pi * c.spool_diameter_m
@@ -116,8 +116,8 @@ def test_valve_edges_are_hopsans_turbulent_orifices():
     )  # fmt: skip
     assert out[0] == pytest.approx(q_hopsan, rel=1e-6)  # P -> A, laminar region negligible
     assert out[1] == 0.0 and out[2] == 0.0  # A -> T, P -> B closed
-    land_flows(0.99 * c.spool_overlap_m / c.spool_stroke_m, 200e5, 1e5, 1e5, 1e5, h[H_K],
-               h[H_UL], 0.0, c.laminar_transition_pressure_pa, out)  # fmt: skip
+    land_flows(0.99 * c.spool_overlap_m / c.spool_stroke_m, 200e5, 1e5, 1e5, 1e5, h[HP_K],
+               h[HP_UL], 0.0, c.laminar_transition_pressure_pa, out)  # fmt: skip
     assert np.all(out[:4] == 0.0)  # inside the overlap every edge is shut (no leakage)
 
 

@@ -6,28 +6,30 @@ import pytest
 from filterpy.kalman import ExtendedKalmanFilter
 
 from twin.controllers.filters import (
-    K_A1,
-    K_A2,
-    K_AP,
-    K_C4BV,
-    K_CQ,
-    K_DROP,
-    K_KL,
-    K_Q1,
-    K_Q2,
-    K_R,
-    K_RHO,
-    K_TAU,
-    K_TS,
-    KS_P11,
-    KS_P22,
-    KS_X1,
-    KS_X2,
     EKFParams,
     ekf_initial_state,
     ekf_step,
     fit_opening_curve,
     pack_ekf,
+)
+from twin.controllers.slots import (
+    EKF_A1,
+    EKF_A2,
+    EKF_AP,
+    EKF_C4BV,
+    EKF_CQ,
+    EKF_DROP,
+    EKF_KL,
+    EKF_Q1,
+    EKF_Q2,
+    EKF_R,
+    EKF_RHO,
+    EKF_TAU,
+    EKF_TS,
+    EKFS_P11,
+    EKFS_P22,
+    EKFS_X1,
+    EKFS_X2,
 )
 from twin.hydraulics.circuit import CircuitParams
 from twin.hydraulics.params import CylinderParams
@@ -43,26 +45,28 @@ class _ValveEKF(ExtendedKalmanFilter):
     def _drop_area(self, x1, x2):
         k = self.k
         sgn = 1.0 if x1 >= 0.0 else -1.0
-        drop = max(k[K_DROP] - sgn * x2, 1.0e3)
-        area = k[K_A2] * x1 + k[K_A1] * x1 * abs(x1)
+        drop = max(k[EKF_DROP] - sgn * x2, 1.0e3)
+        area = k[EKF_A2] * x1 + k[EKF_A1] * x1 * abs(x1)
         return drop, area
 
     def jacobian(self, u):
         k = self.k
         x1, x2 = float(self.x[0, 0]), float(self.x[1, 0])
         drop, area = self._drop_area(x1, x2)
-        c = k[K_TS] * k[K_C4BV]
-        f21 = c * k[K_CQ] * (k[K_A2] + 2 * k[K_A1] * abs(x1)) * np.sqrt(drop / k[K_RHO])
-        f22 = 1 - c * (k[K_CQ] * abs(area) / (2 * np.sqrt(k[K_RHO] * drop)) + k[K_KL])
-        return np.array([[1 - k[K_TS] / k[K_TAU], 0.0], [f21, f22]])
+        c = k[EKF_TS] * k[EKF_C4BV]
+        f21 = c * k[EKF_CQ] * (k[EKF_A2] + 2 * k[EKF_A1] * abs(x1)) * np.sqrt(drop / k[EKF_RHO])
+        f22 = 1 - c * (k[EKF_CQ] * abs(area) / (2 * np.sqrt(k[EKF_RHO] * drop)) + k[EKF_KL])
+        return np.array([[1 - k[EKF_TS] / k[EKF_TAU], 0.0], [f21, f22]])
 
     def predict_x(self, u=0):
         k = self.k
         x1, x2 = float(self.x[0, 0]), float(self.x[1, 0])
         drop, area = self._drop_area(x1, x2)
-        c = k[K_TS] * k[K_C4BV]
-        n1 = x1 * (1 - k[K_TS] / k[K_TAU]) + k[K_TS] / k[K_TAU] * u[0]
-        n2 = x2 + c * (k[K_CQ] * area * np.sqrt(drop / k[K_RHO]) - k[K_KL] * x2 - k[K_AP] * u[1])
+        c = k[EKF_TS] * k[EKF_C4BV]
+        n1 = x1 * (1 - k[EKF_TS] / k[EKF_TAU]) + k[EKF_TS] / k[EKF_TAU] * u[0]
+        n2 = x2 + c * (
+            k[EKF_CQ] * area * np.sqrt(drop / k[EKF_RHO]) - k[EKF_KL] * x2 - k[EKF_AP] * u[1]
+        )
         self.x = np.array([[n1], [n2]])
 
 
@@ -81,18 +85,18 @@ def test_compiled_ekf_matches_filterpy(lap):
     z = 40e5 * np.sin(2 * np.pi * 5 * t) + 3e5 * rng.standard_normal(n)
     s = ekf_initial_state()
     ref = _ValveEKF(k)
-    ref.x = np.array([[s[KS_X1]], [s[KS_X2]]])
-    ref.P = np.diag([s[KS_P11], s[KS_P22]])
-    ref.Q = np.diag([k[K_Q1], k[K_Q2]])
-    ref.R = np.array([[k[K_R]]])
+    ref.x = np.array([[s[EKFS_X1]], [s[EKFS_X2]]])
+    ref.P = np.diag([s[EKFS_P11], s[EKFS_P22]])
+    ref.Q = np.diag([k[EKF_Q1], k[EKF_Q2]])
+    ref.R = np.array([[k[EKF_R]]])
     for i in range(n):
         ref.F = ref.jacobian((u1[i], u2[i]))
         ref.predict(u=(u1[i], u2[i]))
         ref.update(np.array([z[i]]), lambda x: np.array([[0.0, 1.0]]), lambda x: x[1:2])
         ekf_step(k, s, u1[i], u2[i], z[i])
-        assert s[KS_X1] == pytest.approx(ref.x[0, 0], rel=1e-9, abs=1e-12)
-        assert s[KS_X2] == pytest.approx(ref.x[1, 0], rel=1e-9, abs=1e-3)
-        assert s[KS_P22] == pytest.approx(ref.P[1, 1], rel=1e-9)
+        assert s[EKFS_X1] == pytest.approx(ref.x[0, 0], rel=1e-9, abs=1e-12)
+        assert s[EKFS_X2] == pytest.approx(ref.x[1, 0], rel=1e-9, abs=1e-3)
+        assert s[EKFS_P22] == pytest.approx(ref.P[1, 1], rel=1e-9)
 
 
 def test_opening_curve_reproduces_the_rated_flow():

@@ -20,7 +20,7 @@ from hypothesis import strategies as st
 from twin.analysis.faults import FAULT_CASES
 from twin.config.scenario import list_scenarios, load_scenario, scenario_from_dict
 from twin.core.errors import ParameterError, ScenarioError
-from twin.safety.supervisor import EVENT_KINDS
+from twin.safety.events import KIND_NAMES as EVENT_KINDS
 
 # a hang fails the example; validation takes milliseconds, the margin is for a loaded CI machine
 DEADLINE = timedelta(seconds=20)

@@ -5,13 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from twin.sensors.models import (
-    SEN_LC,
-    LoadCellSensorParams,
-    SensorSet,
-    pack_sensors,
-    sense,
-)
+from twin.sensors.models import LoadCellSensorParams, SensorSet, pack_sensors, sense
+from twin.sensors.slots import SEN_LC
 
 DT = 1e-4
 

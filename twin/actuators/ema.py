@@ -36,17 +36,26 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from twin.actuators.layouts import EMA_PARAMS
+from twin.actuators.slots import (
+    EMA_IMAX,
+    EMA_KT,
+    EMA_KW,
+    EMA_KWI,
+    EMA_KX,
+    EMA_LEAD,
+    EMA_WMAX,
+    EMAS_I,
+    EMAS_INT,
+    EMAS_WCMD,
+)
 from twin.core.jit import njit
 from twin.core.params import ParamSet, param
 
 __all__ = ["EMAParams", "cascade_current", "ema_control", "pack_ema"]
 
 # packed layout
-E_KT, E_J, E_B, E_LEAD, E_IMAX, E_WMAX, E_KX, E_KW, E_KWI = 0, 1, 2, 3, 4, 5, 6, 7, 8
-N_E = 9
 # state layout
-ES_I, ES_INT, ES_WCMD = 0, 1, 2
-N_ES = 3
 
 
 @dataclass(frozen=True)
@@ -77,17 +86,8 @@ class EMAParams(ParamSet):
 
 
 def pack_ema(p: EMAParams) -> np.ndarray:
-    e = np.zeros(N_E)
-    e[E_KT] = p.torque_constant_n_m_a
-    e[E_J] = p.rotor_inertia_kg_m2
-    e[E_B] = p.viscous_friction_n_m_s
-    e[E_LEAD] = p.screw_lead_m
-    e[E_IMAX] = p.current_limit_a
-    e[E_WMAX] = p.speed_limit_rad_s
-    e[E_KX] = p.position_gain_1_s
-    e[E_KW] = p.speed_gain_a_s_rad
-    e[E_KWI] = p.speed_integral_a_rad
-    return e
+    """Row (N_EMA,) of the EMA's parameters (:data:`twin.actuators.layouts.EMA_PARAMS`)."""
+    return EMA_PARAMS.pack(p)
 
 
 @njit
@@ -114,8 +114,18 @@ def ema_control(e, s, x_cmd, x, w, dt) -> float:
     ``x`` [m] actuator position, ``w`` [rad/s] motor speed; ``s`` state (current, integral,
     speed command) updated in place; ``dt`` the control step [s].
     """
-    i, s[ES_INT], s[ES_WCMD] = cascade_current(
-        e[E_LEAD], e[E_KX], e[E_WMAX], e[E_KW], e[E_KWI], e[E_IMAX], x_cmd, x, w, s[ES_INT], dt
+    i, s[EMAS_INT], s[EMAS_WCMD] = cascade_current(
+        e[EMA_LEAD],
+        e[EMA_KX],
+        e[EMA_WMAX],
+        e[EMA_KW],
+        e[EMA_KWI],
+        e[EMA_IMAX],
+        x_cmd,
+        x,
+        w,
+        s[EMAS_INT],
+        dt,
     )
-    s[ES_I] = i
-    return e[E_KT] * i
+    s[EMAS_I] = i
+    return e[EMA_KT] * i

@@ -26,6 +26,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from twin.actuators.layouts import SHA_CONTROLLER
+from twin.actuators.slots import SHA_KP, SHA_ULIM
 from twin.core.jit import njit
 from twin.core.params import ParamSet, param
 from twin.hydraulics.circuit import CircuitParams
@@ -113,15 +115,16 @@ class SHAParams:
 
 
 def pack_sha_controller(p: SHAControllerParams) -> np.ndarray:
-    return np.array([p.position_gain_1_m, p.command_limit])
+    """Row (N_SHA,) of the SHA's position loop (:data:`twin.actuators.layouts.SHA_CONTROLLER`)."""
+    return SHA_CONTROLLER.pack(p)
 
 
 @njit
 def sha_control(c, x_cmd, x) -> float:
     """Valve command [1] of the SHA's position loop."""
-    u = c[0] * (x_cmd - x)
-    if u > c[1]:
-        return c[1]
-    if u < -c[1]:
-        return -c[1]
+    u = c[SHA_KP] * (x_cmd - x)
+    if u > c[SHA_ULIM]:
+        return c[SHA_ULIM]
+    if u < -c[SHA_ULIM]:
+        return -c[SHA_ULIM]
     return u

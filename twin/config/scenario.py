@@ -34,7 +34,7 @@ from twin.controllers.loader import (
 from twin.core.errors import ParameterError, ScenarioError
 from twin.core.params import ParamSet, param
 from twin.flight.hinge_moments import SurfaceParams
-from twin.flight.params import FlightParams, ManoeuvreParams, default_surfaces
+from twin.flight.params import FlightParams, LoaderFlightParams, ManoeuvreParams, default_surfaces
 from twin.hydraulics.circuit import CircuitParams
 from twin.hydraulics.params import (
     BypassValveParams,
@@ -43,13 +43,18 @@ from twin.hydraulics.params import (
     ServoValveParams,
     SupplyParams,
 )
-from twin.safety.loader_supervisor import LOADER_EVENT_KINDS, LoaderEventParams, LoaderSafetyParams
-from twin.safety.supervisor import EVENT_KINDS, EventParams, SafetyParams
+from twin.safety.events import KIND_NAMES as EVENT_KINDS
+from twin.safety.events import EventParams
+from twin.safety.loader_events import LOADER_KIND_NAMES as LOADER_EVENT_KINDS
+from twin.safety.loader_events import LoaderEventParams
+from twin.safety.loader_supervisor import LoaderSafetyParams
+from twin.safety.supervisor import SafetyParams
 from twin.sensors.models import (
     LoadCellSensorParams,
     PositionSensorParams,
     PressureSensorParams,
     SensorSet,
+    StickSensorParams,
 )
 
 __all__ = [
@@ -179,6 +184,18 @@ class DUTCommandParams(ParamSet):
 
 
 @dataclass(frozen=True)
+class PilotForceParams(ParamSet):
+    """The pilot's push at the grip [N] (a pulse, optionally repeated)."""
+
+    force_n: float = param(20.0, "N", "scenario: pulse amplitude (push forward > 0)")
+    start_s: float = param(0.2, "s", "scenario", ge=0.0)
+    duration_s: float = param(0.1, "s", "scenario: short-acting < 0.3 s, long-acting > 1 s",
+                              gt=0.0)  # fmt: skip
+    open_loop_current_a: float = param(0.0, "A", "identification: sine current amplitude")
+    open_loop_frequency_hz: float = param(0.5, "Hz", "identification: sine frequency", gt=0.0)
+
+
+@dataclass(frozen=True)
 class ValveCommandParams(ParamSet):
     """Open-loop valve command [1] (controller.mode = 'open_loop')."""
 
@@ -290,7 +307,6 @@ class Scenario:
     source: str = ""
 
     def __post_init__(self) -> None:
-        from twin.experiments.stick import LoaderFlightParams, PilotForceParams, StickSensorParams
 
         for name, cls in (("pilot", PilotForceParams), ("stick_sensors", StickSensorParams),
                           ("loader_flight", LoaderFlightParams)):  # fmt: skip
@@ -494,7 +510,6 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario
         kw.update(_build_dut(data["dut"]))
     if "feedforward" in data:
         kw.update(_build_ff(data["feedforward"]))
-    from twin.experiments.stick import LoaderFlightParams, PilotForceParams, StickSensorParams
 
     for sec, cls in (("pilot", PilotForceParams), ("stick_sensors", StickSensorParams),
                      ("loader_flight", LoaderFlightParams)):  # fmt: skip

@@ -40,10 +40,52 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 
 from twin.actuators.ema import cascade_current
+from twin.controllers.layouts import FEEDFORWARD
+from twin.controllers.slots import (
+    FF_AP,
+    FF_B,
+    FF_BIAS,
+    FF_C0,
+    FF_C1,
+    FF_C2,
+    FF_C3,
+    FF_FBMEAS,
+    FF_GAIN,
+    FF_IMAX,
+    FF_J,
+    FF_KT,
+    FF_KW,
+    FF_KWI,
+    FF_KX,
+    FF_LEAD,
+    FF_MODEL,
+    FF_PSPT,
+    FF_RATIO,
+    FF_SA,
+    FF_SCQW,
+    FF_SD,
+    FF_SKP,
+    FF_SPS,
+    FF_SRHO,
+    FF_SW,
+    FF_SXMAX,
+    FF_SXMIN,
+    FF_WMAX,
+    FFM_EMA,
+    FFM_SHA,
+    FFS_A,
+    FFS_B,
+    FFS_INT,
+    FFS_V,
+    FFS_X,
+    N_FFS,
+)
+from twin.core.errors import ParameterError
 from twin.core.jit import njit
 from twin.core.params import ParamSet, param
 from twin.hydraulics.circuit import CircuitParams
@@ -63,19 +105,10 @@ __all__ = [
 ]
 
 # packed layout of the feed-forward row
-F_ON, F_GAIN, F_BIAS, F_C0, F_C1, F_C2, F_C3, F_AP, F_RATIO, F_PSPT = 0, 1, 2, 3, 4, 5, 6, 7, 8, 9
-F_MODEL, F_FBMEAS, F_DELAY = 10, 11, 12
 # EMA model
-F_KT, F_J, F_B, F_LEAD, F_IMAX, F_WMAX, F_KX, F_KW, F_KWI = 13, 14, 15, 16, 17, 18, 19, 20, 21
 # SHA model
-F_SKP, F_SW, F_SD, F_SXMAX, F_SXMIN = 22, 23, 24, 25, 26
-F_SCQW, F_SA, F_SRHO, F_SPS = 27, 28, 29, 30
-N_F = 31
-MODEL_NONE, MODEL_EMA, MODEL_SHA = 0, 1, 2
 # feed-forward state
-FS_V, FS_X, FS_A, FS_B, FS_INT, FS_UFF = 0, 1, 2, 3, 4, 5  # v_est, x_model, model states
-N_FS = 6
-FF_DELAY_LEN = 256
+FEEDFORWARD_HISTORY_LEN = 256
 
 
 @dataclass(frozen=True)
@@ -187,48 +220,17 @@ def pack_feedforward(
     valve_drop_pa: float,
     control_dt_s: float,
 ) -> np.ndarray:
-    """Flat row for the compiled loop."""
-    f = np.zeros(N_F)
-    f[F_ON] = 1.0 if ff.enabled else 0.0
-    f[F_GAIN], f[F_BIAS] = ff.gain, ff.bias
-    f[F_C0 : F_C3 + 1] = fit.coefficients
-    f[F_AP], f[F_RATIO], f[F_PSPT] = load_piston_area_m2, lever_ratio, valve_drop_pa
-    f[F_FBMEAS] = 1.0 if ff.position_feedback == "measured" else 0.0
-    f[F_DELAY] = ff.command_delay_s / control_dt_s
-    if f[F_DELAY] > FF_DELAY_LEN - 3:
-        from twin.core.errors import ParameterError
-
+    """Row (N_FF,) of the link and its DUT model (:data:`~twin.controllers.layouts.FEEDFORWARD`);
+    ``model`` is "ema", "sha" or "none"."""
+    if ff.command_delay_s / control_dt_s > FEEDFORWARD_HISTORY_LEN - 3:
         raise ParameterError(
             f"FeedForwardParams.command_delay_s = {ff.command_delay_s!r} s: at most "
-            f"{(FF_DELAY_LEN - 3) * control_dt_s:g} s"
+            f"{(FEEDFORWARD_HISTORY_LEN - 3) * control_dt_s:g} s"
         )
-    if model == "ema":
-        m = model_params
-        f[F_MODEL] = MODEL_EMA
-        f[F_KT], f[F_J], f[F_B] = (
-            m.torque_constant_n_m_a,
-            m.rotor_inertia_kg_m2,
-            m.viscous_friction_n_m_s,
-        )
-        f[F_LEAD], f[F_IMAX], f[F_WMAX] = m.screw_lead_m, m.current_limit_a, m.speed_limit_rad_s
-        f[F_KX], f[F_KW], f[F_KWI] = (
-            m.position_gain_1_s,
-            m.speed_gain_a_s_rad,
-            m.speed_integral_a_rad,
-        )
-    elif model == "sha":
-        m = model_params
-        f[F_MODEL] = MODEL_SHA
-        f[F_SKP], f[F_SW], f[F_SD] = (
-            m.position_gain_1_m,
-            m.natural_frequency_rad_s,
-            m.damping_ratio,
-        )
-        f[F_SXMAX], f[F_SXMIN], f[F_SCQW] = m.valve_max, m.valve_min, m.flow_area_m2
-        f[F_SA], f[F_SRHO], f[F_SPS] = m.piston_area_m2, m.density_kg_m3, m.supply_pressure_pa
-    else:
-        f[F_MODEL] = MODEL_NONE
-    return f
+    ctx = SimpleNamespace(ff=ff, fit=fit, model=model if model in ("ema", "sha") else "none",
+                          m=model_params, ap=load_piston_area_m2, ratio=lever_ratio,
+                          drop=valve_drop_pa, dt=control_dt_s)  # fmt: skip
+    return FEEDFORWARD.pack(ctx)
 
 
 @njit
@@ -238,74 +240,74 @@ def speed_estimate(f, fs, x_cmd, x_meas, load_n, dt) -> float:
     ``x_cmd`` the (delayed) position command [m], ``x_meas`` the measured DUT position [m],
     ``load_n`` the load on the DUT [N] opposing its extension. ``fs`` is updated in place.
     """
-    x_fb = x_meas if f[F_FBMEAS] > 0.5 else fs[FS_X]
-    model = int(f[F_MODEL])
+    x_fb = x_meas if f[FF_FBMEAS] > 0.5 else fs[FFS_X]
+    model = int(f[FF_MODEL])
     v = 0.0
-    if model == MODEL_EMA:
-        lead = f[F_LEAD]
-        w = fs[FS_A]
-        i, fs[FS_INT], _ = cascade_current(
+    if model == FFM_EMA:
+        lead = f[FF_LEAD]
+        w = fs[FFS_A]
+        i, fs[FFS_INT], _ = cascade_current(
             lead,
-            f[F_KX],
-            f[F_WMAX],
-            f[F_KW],
-            f[F_KWI],
-            f[F_IMAX],
+            f[FF_KX],
+            f[FF_WMAX],
+            f[FF_KW],
+            f[FF_KWI],
+            f[FF_IMAX],
             x_cmd,
             x_fb,
             w,
-            fs[FS_INT],
+            fs[FFS_INT],
             dt,
         )  # the same cascade as the EMA's own controller (twin.actuators.ema)
         torque_load = lead * load_n / (2.0 * math.pi)
-        w += dt * (f[F_KT] * i - f[F_B] * w - torque_load) / f[F_J]
-        fs[FS_A] = w
+        w += dt * (f[FF_KT] * i - f[FF_B] * w - torque_load) / f[FF_J]
+        fs[FFS_A] = w
         v = lead * w / (2.0 * math.pi)
-    elif model == MODEL_SHA:
-        xv_cmd = f[F_SKP] * (x_cmd - x_fb)
-        xv_cmd = min(max(xv_cmd, f[F_SXMIN]), f[F_SXMAX])
-        wn = f[F_SW]
-        xv = fs[FS_A]
-        xvd = fs[FS_B]
-        xvd += dt * (wn * wn * (xv_cmd - xv) - 2.0 * f[F_SD] * wn * xvd)
+    elif model == FFM_SHA:
+        xv_cmd = f[FF_SKP] * (x_cmd - x_fb)
+        xv_cmd = min(max(xv_cmd, f[FF_SXMIN]), f[FF_SXMAX])
+        wn = f[FF_SW]
+        xv = fs[FFS_A]
+        xvd = fs[FFS_B]
+        xvd += dt * (wn * wn * (xv_cmd - xv) - 2.0 * f[FF_SD] * wn * xvd)
         xv += dt * xvd
-        fs[FS_A] = xv
-        fs[FS_B] = xvd
-        area = f[F_SA]
+        fs[FFS_A] = xv
+        fs[FFS_B] = xvd
+        area = f[FF_SA]
         sgn = 1.0 if xv >= 0.0 else -1.0
-        dp = max(f[F_SPS] - sgn * load_n / area, 0.0)
-        v = xv * f[F_SCQW] * math.sqrt(dp / f[F_SRHO]) / area
-    fs[FS_V] = v
-    fs[FS_X] += dt * v
+        dp = max(f[FF_SPS] - sgn * load_n / area, 0.0)
+        v = xv * f[FF_SCQW] * math.sqrt(dp / f[FF_SRHO]) / area
+    fs[FFS_V] = v
+    fs[FFS_X] += dt * v
     return v
 
 
 @njit
 def ff_command(f, v_dut, p_load) -> float:
     """Feed-forward valve command [1] from the estimated DUT speed and the load pressure."""
-    v_load = f[F_RATIO] * v_dut
+    v_load = f[FF_RATIO] * v_dut
     sgn = 1.0 if v_load >= 0.0 else -1.0
-    drop = max(f[F_PSPT] - sgn * p_load, 1.0e5)
-    n = f[F_AP] * v_load / math.sqrt(drop)
-    u = f[F_C0] + n * (f[F_C1] + n * (f[F_C2] + n * f[F_C3]))
-    return f[F_GAIN] * u + f[F_BIAS]
+    drop = max(f[FF_PSPT] - sgn * p_load, 1.0e5)
+    n = f[FF_AP] * v_load / math.sqrt(drop)
+    u = f[FF_C0] + n * (f[FF_C1] + n * (f[FF_C2] + n * f[FF_C3]))
+    return f[FF_GAIN] * u + f[FF_BIAS]
 
 
 @njit
 def _simulate_model(f, x_cmd, load_n, dt, every):
     n = x_cmd.shape[0]
-    fs = np.zeros(N_FS)
+    fs = np.zeros(N_FFS)
     x = np.zeros(n)
     v = np.zeros(n)
     xc = 0.0
     ld = 0.0
     for k in range(n):
-        x[k] = fs[FS_X]
-        v[k] = fs[FS_V]
+        x[k] = fs[FFS_X]
+        v[k] = fs[FFS_V]
         xc = x_cmd[k]
         ld = load_n[k]
         for _ in range(every):
-            speed_estimate(f, fs, xc, fs[FS_X], ld, dt / every)
+            speed_estimate(f, fs, xc, fs[FFS_X], ld, dt / every)
     return x, v
 
 

@@ -40,9 +40,35 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 
+from twin.controllers.layouts import EKF_PARAMS
+from twin.controllers.slots import (
+    EKF_A1,
+    EKF_A2,
+    EKF_AP,
+    EKF_C4BV,
+    EKF_CQ,
+    EKF_DROP,
+    EKF_KL,
+    EKF_Q1,
+    EKF_Q2,
+    EKF_R,
+    EKF_RHO,
+    EKF_TAU,
+    EKF_TS,
+    EKFS_NIS,
+    EKFS_P11,
+    EKFS_P12,
+    EKFS_P21,
+    EKFS_P22,
+    EKFS_X1,
+    EKFS_X2,
+    EKFS_Y,
+    N_EKFS,
+)
 from twin.core.jit import njit
 from twin.core.params import ParamSet, param
 from twin.hydraulics.circuit import CircuitParams
@@ -57,12 +83,7 @@ __all__ = [
 ]
 
 # packed EKF row
-K_TS, K_TAU, K_CQ, K_A1, K_A2, K_RHO, K_C4BV, K_DROP, K_AP, K_KL = 0, 1, 2, 3, 4, 5, 6, 7, 8, 9
-K_Q1, K_Q2, K_R = 10, 11, 12
-N_K = 13
 # EKF state row: x1, x2, P11, P12, P21, P22, innovation, NIS
-KS_X1, KS_X2, KS_P11, KS_P12, KS_P21, KS_P22, KS_Y, KS_NIS = 0, 1, 2, 3, 4, 5, 6, 7
-N_KS = 8
 
 
 @dataclass(frozen=True)
@@ -115,62 +136,58 @@ def fit_opening_curve(p: CircuitParams, cq: float, pressure_drop_pa: float = 70.
 
 def pack_ekf(e: EKFParams, p: CircuitParams, control_dt_s: float, leakage_m3_s_pa: float):
     """Flat EKF row from its parameters and the circuit it models."""
-    k = np.zeros(N_K)
     a1, a2 = fit_opening_curve(p, e.discharge_coefficient)
     c = p.cylinder
     vol = (c.dead_volume_a_m3 + c.dead_volume_b_m3 + c.extra_volume_a_m3 + c.extra_volume_b_m3
            + 0.5 * c.stroke_m * (c.piston_area_a_m2 + c.piston_area_b_m2))  # fmt: skip
-    k[K_TS], k[K_TAU], k[K_CQ] = control_dt_s, e.valve_time_constant_s, e.discharge_coefficient
-    k[K_A1], k[K_A2], k[K_RHO] = a1, a2, p.oil.density_kg_m3
-    k[K_C4BV] = 4.0 * p.oil.bulk_modulus_pa / vol
-    k[K_DROP] = p.supply.supply_pressure_pa - p.supply.return_pressure_pa
-    k[K_AP] = 0.5 * (c.piston_area_a_m2 + c.piston_area_b_m2)
-    k[K_KL] = leakage_m3_s_pa
-    k[K_Q1], k[K_Q2] = e.process_noise_spool**2, e.process_noise_pressure_pa**2
-    k[K_R] = e.measurement_noise_pa**2
-    return k
+    ctx = SimpleNamespace(
+        e=e, dt=control_dt_s, a1=a1, a2=a2, rho=p.oil.density_kg_m3, beta=p.oil.bulk_modulus_pa,
+        vol=vol, drop=p.supply.supply_pressure_pa - p.supply.return_pressure_pa,
+        ap=0.5 * (c.piston_area_a_m2 + c.piston_area_b_m2), kl=leakage_m3_s_pa,
+    )  # fmt: skip
+    return EKF_PARAMS.pack(ctx)
 
 
 def ekf_initial_state(load_pressure_pa: float = 0.0) -> np.ndarray:
-    s = np.zeros(N_KS)
-    s[KS_X2] = load_pressure_pa
-    s[KS_P11] = 1e-4
-    s[KS_P22] = 1e10
+    s = np.zeros(N_EKFS)
+    s[EKFS_X2] = load_pressure_pa
+    s[EKFS_P11] = 1e-4
+    s[EKFS_P22] = 1e10
     return s
 
 
 @njit
 def ekf_step(k, s, u1, u2, z) -> float:
     """One predict (inputs u1 [1], u2 [m/s]) and update (z = measured P_L [Pa]) of the EKF;
-    returns the filtered load pressure [Pa]. ``s`` (N_KS,) is updated in place."""
-    ts, tau = k[K_TS], k[K_TAU]
-    x1, x2 = s[KS_X1], s[KS_X2]
-    p11, p12, p21, p22 = s[KS_P11], s[KS_P12], s[KS_P21], s[KS_P22]
+    returns the filtered load pressure [Pa]. ``s`` (N_EKFS,) is updated in place."""
+    ts, tau = k[EKF_TS], k[EKF_TAU]
+    x1, x2 = s[EKFS_X1], s[EKFS_X2]
+    p11, p12, p21, p22 = s[EKFS_P11], s[EKFS_P12], s[EKFS_P21], s[EKFS_P22]
     sgn = 1.0 if x1 >= 0.0 else -1.0
-    drop = k[K_DROP] - sgn * x2
+    drop = k[EKF_DROP] - sgn * x2
     if drop < 1.0e3:
         drop = 1.0e3
-    area = k[K_A2] * x1 + k[K_A1] * x1 * abs(x1)
-    root = math.sqrt(drop / k[K_RHO])
-    c = ts * k[K_C4BV]
+    area = k[EKF_A2] * x1 + k[EKF_A1] * x1 * abs(x1)
+    root = math.sqrt(drop / k[EKF_RHO])
+    c = ts * k[EKF_C4BV]
     # Jacobian at the prior state
     f11 = 1.0 - ts / tau
-    f21 = c * k[K_CQ] * (k[K_A2] + 2.0 * k[K_A1] * abs(x1)) * root
-    f22 = 1.0 - c * (k[K_CQ] * abs(area) / (2.0 * math.sqrt(k[K_RHO] * drop)) + k[K_KL])
+    f21 = c * k[EKF_CQ] * (k[EKF_A2] + 2.0 * k[EKF_A1] * abs(x1)) * root
+    f22 = 1.0 - c * (k[EKF_CQ] * abs(area) / (2.0 * math.sqrt(k[EKF_RHO] * drop)) + k[EKF_KL])
     # predict
     nx1 = x1 * f11 + ts / tau * u1
-    nx2 = x2 + c * (k[K_CQ] * area * root - k[K_KL] * x2 - k[K_AP] * u2)
+    nx2 = x2 + c * (k[EKF_CQ] * area * root - k[EKF_KL] * x2 - k[EKF_AP] * u2)
     # P = F P F' + Q with F = [[f11, 0], [f21, f22]]
     a11 = f11 * p11
     a12 = f11 * p12
     a21 = f21 * p11 + f22 * p21
     a22 = f21 * p12 + f22 * p22
-    q11 = a11 * f11 + k[K_Q1]
+    q11 = a11 * f11 + k[EKF_Q1]
     q12 = a11 * f21 + a12 * f22
     q21 = a21 * f11
-    q22 = a21 * f21 + a22 * f22 + k[K_Q2]
+    q22 = a21 * f21 + a22 * f22 + k[EKF_Q2]
     # update, H = [0, 1], Joseph form as filterpy
-    r = k[K_R]
+    r = k[EKF_R]
     sv = q22 + r
     k1 = q12 / sv
     k2 = q22 / sv
@@ -182,14 +199,14 @@ def ekf_step(k, s, u1, u2, z) -> float:
     b12 = q12 - k1 * q22
     b21 = (1.0 - k2) * q21
     b22 = (1.0 - k2) * q22
-    s[KS_P11] = b11 - b12 * k1 + k1 * r * k1
-    s[KS_P12] = b12 * (1.0 - k2) + k1 * r * k2
-    s[KS_P21] = b21 - b22 * k1 + k2 * r * k1
-    s[KS_P22] = b22 * (1.0 - k2) + k2 * r * k2
-    s[KS_X1] = nx1
-    s[KS_X2] = nx2
-    s[KS_Y] = y
-    s[KS_NIS] = y * y / sv
+    s[EKFS_P11] = b11 - b12 * k1 + k1 * r * k1
+    s[EKFS_P12] = b12 * (1.0 - k2) + k1 * r * k2
+    s[EKFS_P21] = b21 - b22 * k1 + k2 * r * k1
+    s[EKFS_P22] = b22 * (1.0 - k2) + k2 * r * k2
+    s[EKFS_X1] = nx1
+    s[EKFS_X2] = nx2
+    s[EKFS_Y] = y
+    s[EKFS_NIS] = y * y / sv
     return nx2
 
 

@@ -22,19 +22,21 @@ States: none.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 
+from twin.controllers.layouts import FEEDBACKS, FORCE_CONTROLLER, FORCE_MODES
+from twin.controllers.slots import (
+    FC_KP,
+    FC_MODE,
+    FC_ULIM,
+    FCM_OPEN_LOOP,
+)
 from twin.core.jit import njit
 from twin.core.params import ParamSet, param
 
 __all__ = ["ForceControllerParams", "force_command", "pack_force_controller"]
-
-C_KP, C_ULIM, C_MODE, C_FB, C_MIXA, C_AP = 0, 1, 2, 3, 4, 5
-N_C = 6
-MODE_FORCE, MODE_OPEN_LOOP = 0, 1
-FB_LOAD_CELL, FB_PRESSURE, FB_MIX, FB_MIX_EKF = 0, 1, 2, 3
-FEEDBACKS = ("load_cell", "load_pressure", "mix", "mix_ekf")
 
 
 @dataclass(frozen=True)
@@ -57,7 +59,7 @@ class ForceControllerParams(ParamSet):
         "[AL] 6.2: force fed back from the load cell, the load pressure times area, the mix "
         "filter of both, or the mix filter followed by the EKF",
         kind=str,
-        choices=("load_cell", "load_pressure", "mix", "mix_ekf"),
+        choices=FEEDBACKS.names,
     )
     mix_corner_hz: float = param(
         1.0,
@@ -72,35 +74,27 @@ class ForceControllerParams(ParamSet):
         "",
         "'force' closes the force loop; 'open_loop' feeds the reference to the valve as command",
         kind=str,
-        choices=("force", "open_loop"),
+        choices=FORCE_MODES.names,
     )
 
 
 def pack_force_controller(
     p: ForceControllerParams, control_dt_s: float = 1e-4, piston_area_m2: float = 0.00194
 ) -> np.ndarray:
-    """Flat row of controller parameters for the compiled loop."""
-    import math
-
-    c = np.zeros(N_C)
-    c[C_KP] = p.proportional_gain_1_n
-    c[C_ULIM] = p.command_limit
-    c[C_MODE] = MODE_FORCE if p.mode == "force" else MODE_OPEN_LOOP
-    c[C_FB] = FEEDBACKS.index(p.feedback)
-    c[C_MIXA] = 1.0 - math.exp(-2.0 * math.pi * p.mix_corner_hz * control_dt_s)
-    c[C_AP] = piston_area_m2
-    return c
+    """Row (N_FC,) of the controller's parameters (:data:`~twin.controllers.layouts.
+    FORCE_CONTROLLER`)."""
+    return FORCE_CONTROLLER.pack(SimpleNamespace(p=p, dt=control_dt_s, ap=piston_area_m2))
 
 
 @njit
 def force_command(c, reference, measured, u_ff) -> float:
     """Valve command [1]: P control on the force error [N] plus the feed-forward command
     ``u_ff`` [1], saturated; in open loop the reference itself is the command."""
-    if c[C_MODE] == MODE_OPEN_LOOP:
+    if c[FC_MODE] == FCM_OPEN_LOOP:
         u = reference
     else:
-        u = c[C_KP] * (reference - measured) + u_ff
-    lim = c[C_ULIM]
+        u = c[FC_KP] * (reference - measured) + u_ff
+    lim = c[FC_ULIM]
     if u > lim:
         return lim
     if u < -lim:

@@ -42,9 +42,51 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 
+from twin.controllers.layouts import LOADER_PARAMS
+from twin.controllers.slots import (
+    DI_C,
+    DI_CD,
+    DI_CH0,
+    DI_COMP,
+    DI_G,
+    DI_IMAX,
+    DI_J,
+    DI_JD,
+    DI_K1,
+    DI_K1D,
+    DI_K2,
+    DI_K2D,
+    DI_KA,
+    DI_KD_,
+    DI_KDD,
+    DI_KDG,
+    DI_KP,
+    DI_KTN,
+    DI_LOBS,
+    DI_MODE,
+    DI_QSC,
+    DI_RATEA,
+    DI_TC,
+    DI_TDMAX,
+    DI_TS,
+    DI_VSM,
+    DI_WS,
+    DIC_OBSERVER,
+    DIC_TABLE,
+    DIS_E,
+    DIS_I,
+    DIS_RATE,
+    DIS_TD,
+    DIS_TDD,
+    DIS_TDDD,
+    DIS_THAT,
+    DIS_THPREV,
+    DIS_XI,
+)
 from twin.core.jit import njit
 from twin.core.params import ParamSet, param
 
@@ -129,42 +171,17 @@ class DIControllerParams(ParamSet):
 
 
 # packed rows ---------------------------------------------------------------------------
-(L_J, L_K1, L_K2, L_C, L_KTN, L_IMAX, L_ARM, L_JD, L_K1D, L_K2D, L_CD, L_G, L_QSC, L_CH0, L_KDD,
- L_KD_, L_KA, L_DW, L_KP, L_KDG, L_COMP, L_LOBS, L_RATEA, L_MODE, L_TS, L_TC, L_WS,
- L_VSM, L_PK1, L_PK2, L_TDMAX) = range(31)  # fmt: skip
-N_L = 31
 # state: model theta_d, rate, accel; rate filter (last theta, rate); observer xi; T_hat; current
-(LS_TD, LS_TDD, LS_TDDD, LS_THPREV, LS_RATE, LS_XI, LS_THAT, LS_I, LS_E) = range(9)
-N_LS = 9
-COMP_NONE, COMP_TABLE, COMP_OBS = 0, 1, 2
 TABLE_N = 41
+#: the model stick's travel: the plant's hard stops (twin/mjcf/stick, stick_pitch range)
+MODEL_STICK_TRAVEL_RAD = 0.35
 
 
 def pack_loader(stick: StickParams, model: ModelStickParams, di: DIControllerParams,
                 fric: FrictionParams, j_plant: float, dt: float) -> np.ndarray:  # fmt: skip
-    row = np.zeros(N_L)
-    row[L_J], row[L_K1], row[L_K2] = j_plant, stick.k1_n_m_rad, stick.k2_n_m_rad3
-    row[L_C] = stick.damping_n_m_s_rad
-    row[L_KTN] = stick.torque_constant_n_m_a * stick.gear_ratio
-    row[L_IMAX], row[L_ARM] = stick.current_limit_a, stick.grip_arm_m
-    row[L_JD], row[L_K1D], row[L_K2D] = model.inertia_kg_m2, model.k1_n_m_rad, model.k2_n_m_rad3
-    row[L_CD], row[L_G] = model.damping_n_m_s_rad, model.gearing
-    row[L_QSC] = model.elevator_area_m2 * model.elevator_chord_m  # times qbar at run time
-    row[L_CH0], row[L_KDD], row[L_KD_] = model.ch0, model.kh_delta_dot_s, model.kh_delta_1_rad
-    row[L_KA], row[L_DW] = model.kh_alpha_1_rad, model.downwash_gradient
-    row[L_KP], row[L_KDG] = di.kp_1_s2, di.kd_1_s
-    row[L_COMP] = {"none": COMP_NONE, "table": COMP_TABLE, "observer": COMP_OBS}[
-        di.friction_compensation
-    ]
-    row[L_LOBS] = di.observer_bandwidth_rad_s
-    row[L_RATEA] = 1.0 - math.exp(-2 * math.pi * di.rate_filter_hz * dt)
-    row[L_MODE] = 0.0 if di.mode == "closed_loop" else 1.0
-    row[L_TS], row[L_TC] = fric.static_n_m, fric.coulomb_n_m
-    row[L_WS], row[L_VSM] = fric.stribeck_velocity_rad_s, fric.smoothing_velocity_rad_s
-    row[L_PK1] = stick.k1_n_m_rad * di.plant_feel_factor
-    row[L_PK2] = stick.k2_n_m_rad3 * di.plant_feel_factor
-    row[L_TDMAX] = 0.35  # the model stick's travel: the plant's hard stops (twin/mjcf/stick)
-    return row
+    ctx = SimpleNamespace(stick=stick, model=model, di=di, fric=fric, j_plant=j_plant, dt=dt,
+                          stop_rad=MODEL_STICK_TRAVEL_RAD)  # fmt: skip
+    return LOADER_PARAMS.pack(ctx)
 
 
 @njit
@@ -192,56 +209,56 @@ def di_step(row, st, table, theta_m, t_pilot_m, qbar, alpha_t_rel, i_open, dt) -
     """One control tick of the control loader: model, rate filter, friction estimate, DI;
     returns the motor current [A] (saturated)."""
     # measured rate: filtered backward difference of the LVDT signal
-    raw = (theta_m - st[LS_THPREV]) / dt
-    st[LS_THPREV] = theta_m
-    st[LS_RATE] += row[L_RATEA] * (raw - st[LS_RATE])
-    w = st[LS_RATE]
+    raw = (theta_m - st[DIS_THPREV]) / dt
+    st[DIS_THPREV] = theta_m
+    st[DIS_RATE] += row[DI_RATEA] * (raw - st[DIS_RATE])
+    w = st[DIS_RATE]
     # model to follow
-    td, tdd = st[LS_TD], st[LS_TDD]
-    g = row[L_G]
+    td, tdd = st[DIS_TD], st[DIS_TDD]
+    g = row[DI_G]
     delta, ddelta = g * td, g * tdd
-    t_aero = qbar * row[L_QSC] * (row[L_CH0] - row[L_KDD] * ddelta - row[L_KD_] * delta
-                                  - row[L_KA] * alpha_t_rel)  # fmt: skip
-    acc = (t_pilot_m - row[L_K1D] * td - row[L_K2D] * td**3 - row[L_CD] * tdd
-           + g * t_aero) / row[L_JD]  # fmt: skip
+    t_aero = qbar * row[DI_QSC] * (row[DI_CH0] - row[DI_KDD] * ddelta - row[DI_KD_] * delta
+                                  - row[DI_KA] * alpha_t_rel)  # fmt: skip
+    acc = (t_pilot_m - row[DI_K1D] * td - row[DI_K2D] * td**3 - row[DI_CD] * tdd
+           + g * t_aero) / row[DI_JD]  # fmt: skip
     tdd += dt * acc
     td += dt * tdd
-    if abs(td) > row[L_TDMAX]:  # the model stick's own stops
-        td = row[L_TDMAX] if td > 0 else -row[L_TDMAX]
+    if abs(td) > row[DI_TDMAX]:  # the model stick's own stops
+        td = row[DI_TDMAX] if td > 0 else -row[DI_TDMAX]
         tdd = 0.0
         acc = 0.0
-    st[LS_TD], st[LS_TDD], st[LS_TDDD] = td, tdd, acc
+    st[DIS_TD], st[DIS_TDD], st[DIS_TDDD] = td, tdd, acc
     # friction estimate
     th = theta_m
-    passive = row[L_K1] * th + row[L_K2] * th**3 + row[L_C] * w
-    comp = int(row[L_COMP])
-    t_servo_prev = row[L_KTN] * st[LS_I]
-    if comp == COMP_OBS:
-        lo = row[L_LOBS]
+    passive = row[DI_K1] * th + row[DI_K2] * th**3 + row[DI_C] * w
+    comp = int(row[DI_COMP])
+    t_servo_prev = row[DI_KTN] * st[DIS_I]
+    if comp == DIC_OBSERVER:
+        lo = row[DI_LOBS]
         t_ext = t_servo_prev + t_pilot_m - passive
-        st[LS_XI] += dt * lo * (t_ext + lo * row[L_J] * w - st[LS_XI])
-        st[LS_THAT] = st[LS_XI] - lo * row[L_J] * w
-    elif comp == COMP_TABLE:
-        st[LS_THAT] = table_lookup(table, w)
+        st[DIS_XI] += dt * lo * (t_ext + lo * row[DI_J] * w - st[DIS_XI])
+        st[DIS_THAT] = st[DIS_XI] - lo * row[DI_J] * w
+    elif comp == DIC_TABLE:
+        st[DIS_THAT] = table_lookup(table, w)
     else:
-        st[LS_THAT] = 0.0
+        st[DIS_THAT] = 0.0
     # dynamic inversion, [CL] eq. 5
     e = th - td
     de = w - tdd
-    st[LS_E] = e
-    if row[L_MODE] > 0.5:
+    st[DIS_E] = e
+    if row[DI_MODE] > 0.5:
         i = i_open
     else:
-        v = acc - row[L_KDG] * de - row[L_KP] * e
-        i = (row[L_J] * v + passive - t_pilot_m + st[LS_THAT]) / row[L_KTN]
-    imax = row[L_IMAX]
+        v = acc - row[DI_KDG] * de - row[DI_KP] * e
+        i = (row[DI_J] * v + passive - t_pilot_m + st[DIS_THAT]) / row[DI_KTN]
+    imax = row[DI_IMAX]
     i = min(max(i, -imax), imax)
-    st[LS_I] = i
+    st[DIS_I] = i
     return i
 
 
 @njit
 def stribeck_excess(row, w) -> float:
     """Stribeck part of the gearbox friction [N m] (the Coulomb part is MuJoCo's)."""
-    r = w / row[L_WS]
-    return (row[L_TS] - row[L_TC]) * math.exp(-r * r) * math.tanh(w / row[L_VSM])
+    r = w / row[DI_WS]
+    return (row[DI_TS] - row[DI_TC]) * math.exp(-r * r) * math.tanh(w / row[DI_VSM])

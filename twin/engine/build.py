@@ -11,60 +11,44 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import mujoco
 import numpy as np
 
-from twin.actuators.ema import N_ES, pack_ema
+from twin.actuators.ema import pack_ema
 from twin.actuators.sha import pack_sha_controller
+from twin.actuators.slots import N_EMAS
 from twin.config.scenario import Scenario
-from twin.controllers.feedforward import (
-    FF_DELAY_LEN,
-    N_FS,
-    fit_inverse_flow,
-    pack_feedforward,
-)
+from twin.controllers.feedforward import FEEDFORWARD_HISTORY_LEN, fit_inverse_flow, pack_feedforward
 from twin.controllers.filters import ekf_initial_state, pack_ekf
 from twin.controllers.force import pack_force_controller
+from twin.controllers.slots import N_FFS
 from twin.core.errors import ScenarioError
-from twin.engine.kernel import (
+from twin.engine.kernel import Packed
+from twin.engine.layouts import DUT_TYPES, STATION_CONFIG, STATION_IDS
+from twin.engine.slots import (
     DUT_EMA,
     DUT_NONE,
     DUT_SHA,
-    I_ACT,
-    I_DUT_ACT,
-    I_DUT_DOF,
-    I_DUT_QPOS,
-    I_LC_QPOS,
-    I_ROD_DOF,
-    I_ROD_QPOS,
-    I_ROTOR_DOF,
-    I_SURF_QPOS,
-    N_I,
-    N_SP,
-    REF_DUT_POSITION,
-    REF_PROFILE,
-    SP_DUT_TYPE,
-    SP_LC_K,
-    SP_R,
-    SP_REF_GAIN,
-    SP_REF_MODE,
-    Packed,
+    ID_DUT_QPOS,
+    ID_LC_QPOS,
+    ID_ROD_QPOS,
 )
 from twin.hydraulics.circuit import (
-    DELAY_BUFFER_LEN,
-    N_D,
-    S_PA,
-    S_PB,
-    WORK_LEN,
+    VALVE_HISTORY_LEN,
     circuit_bookkeeping,
     initial_state,
     pack_circuit,
 )
+from twin.hydraulics.slots import HS_PA, HS_PB, N_HD, N_HW
 from twin.hydraulics.steady import flow_gains
 from twin.mjcf import set_ema_drive, station_ids
-from twin.safety.supervisor import MAX_LOG, N_EV, N_FL, N_LOG, N_VS, pack_events, pack_safety
-from twin.sensors.models import N_SEN, SEN_LC, SEN_PA, SEN_PB, SEN_X, pack_sensors
+from twin.safety.events import pack_events
+from twin.safety.slots import N_EV, N_EVC, N_FL, N_TL, N_VS
+from twin.safety.supervisor import MAX_LOG, pack_safety
+from twin.sensors.models import pack_sensors
+from twin.sensors.slots import N_M, N_SEN, SEN_LC, SEN_PA, SEN_PB, SEN_X
 
 __all__ = [
     "StationLayout",
@@ -189,27 +173,24 @@ def build_station(
     if sc.reference.type == "dut_position" and dut_j < 0:
         raise ScenarioError("reference.type = 'dut_position': this station has no DUT")
 
-    ids = np.full((1, N_I), -1, dtype=np.int64)
-    ids[0, I_ROD_QPOS] = m.jnt_qposadr[rod_j]
-    ids[0, I_ROD_DOF] = rod_dof
-    ids[0, I_LC_QPOS] = m.jnt_qposadr[lc_j]
-    ids[0, I_ACT] = act
-    ids[0, I_SURF_QPOS] = m.jnt_qposadr[surf_j] if surf_j >= 0 else -1
-    ids[0, I_DUT_QPOS] = m.jnt_qposadr[dut_j] if dut_j >= 0 else -1
-    ids[0, I_DUT_DOF] = m.jnt_dofadr[dut_j] if dut_j >= 0 else -1
-    ids[0, I_ROTOR_DOF] = rotor_dof
-    ids[0, I_DUT_ACT] = dut_act
-    sp = np.zeros((1, N_SP))
-    sp[0, SP_LC_K] = mech.load_cell_stiffness_n_m
-    sp[0, SP_REF_MODE] = REF_DUT_POSITION if sc.reference.type == "dut_position" else REF_PROFILE
-    sp[0, SP_REF_GAIN] = sc.reference.force_per_dut_position_n_m
-    sp[0, SP_R] = ratio
-    sp[0, SP_DUT_TYPE] = dut_type
+    addr = SimpleNamespace(
+        rod_qpos=m.jnt_qposadr[rod_j], rod_dof=rod_dof, lc_qpos=m.jnt_qposadr[lc_j], act=act,
+        surf_qpos=m.jnt_qposadr[surf_j] if surf_j >= 0 else -1,
+        dut_qpos=m.jnt_qposadr[dut_j] if dut_j >= 0 else -1,
+        dut_dof=m.jnt_dofadr[dut_j] if dut_j >= 0 else -1, rotor_dof=rotor_dof, dut_act=dut_act,
+    )  # fmt: skip
+    ids = STATION_IDS.pack(addr)[None, :].copy()
+    sp = STATION_CONFIG.pack(SimpleNamespace(
+        lc_k=mech.load_cell_stiffness_n_m,
+        ref="dut_position" if sc.reference.type == "dut_position" else "profile",
+        ref_gain=sc.reference.force_per_dut_position_n_m, ratio=ratio,
+        dut=DUT_TYPES.name(dut_type),
+    ))[None, :].copy()  # fmt: skip
     hp = pack_circuit(sc.hydraulics, dt, dtc)[None, :].copy()
     hs = initial_state(sc.hydraulics)[None, :].copy()
-    diag = np.zeros((1, N_D))
-    work = np.zeros(WORK_LEN)
-    circuit_bookkeeping(hp[0], hs[0], float(d.qpos[ids[0, I_ROD_QPOS]]),
+    diag = np.zeros((1, N_HD))
+    work = np.zeros(N_HW)
+    circuit_bookkeeping(hp[0], hs[0], float(d.qpos[ids[0, ID_ROD_QPOS]]),
                         float(d.qvel[rod_dof]), diag[0], work)  # fmt: skip
     fit = fit_inverse_flow(sc.hydraulics)
     model_kind = {DUT_EMA: "ema", DUT_SHA: "sha"}.get(dut_type, "none")
@@ -225,16 +206,16 @@ def build_station(
     sha = sc.sha.hydraulics
     dhp = pack_circuit(sha, dt, dtc)[None, :].copy()
     dhs = initial_state(sha)[None, :].copy()
-    ddiag = np.zeros((1, N_D))
+    ddiag = np.zeros((1, N_HD))
     if dut_type == DUT_SHA:
-        circuit_bookkeeping(dhp[0], dhs[0], float(d.qpos[ids[0, I_DUT_QPOS]]), 0.0, ddiag[0],
+        circuit_bookkeeping(dhp[0], dhs[0], float(d.qpos[ids[0, ID_DUT_QPOS]]), 0.0, ddiag[0],
                             work)  # fmt: skip
     # sensor filters start at the true values (no start-up transient)
     sens0 = np.zeros((1, N_SEN))
-    sens0[0, SEN_LC] = -mech.load_cell_stiffness_n_m * d.qpos[ids[0, I_LC_QPOS]]
-    sens0[0, SEN_PA] = hs[0, S_PA]
-    sens0[0, SEN_PB] = hs[0, S_PB]
-    sens0[0, SEN_X] = d.qpos[ids[0, I_DUT_QPOS]] if dut_j >= 0 else 0.0
+    sens0[0, SEN_LC] = -mech.load_cell_stiffness_n_m * d.qpos[ids[0, ID_LC_QPOS]]
+    sens0[0, SEN_PA] = hs[0, HS_PA]
+    sens0[0, SEN_PB] = hs[0, HS_PB]
+    sens0[0, SEN_X] = d.qpos[ids[0, ID_DUT_QPOS]] if dut_j >= 0 else 0.0
     _, leak = flow_gains(sc.hydraulics)
     armed = sc.safety.enabled and sc.hydraulics.bypass.energised
     rows = {
@@ -242,25 +223,25 @@ def build_station(
         "sp": sp,
         "hp": hp,
         "hs": hs,
-        "bufs": np.zeros((1, DELAY_BUFFER_LEN)),
+        "bufs": np.zeros((1, VALVE_HISTORY_LEN)),
         "diag": diag,
         "cp": pack_force_controller(sc.controller, dtc, cyl.piston_area_a_m2)[None, :].copy(),
         "ucur": np.zeros(1),
         "fp": fp,
-        "fs": np.zeros((1, N_FS)),
-        "fbuf": np.zeros((1, FF_DELAY_LEN)),
+        "fs": np.zeros((1, N_FFS)),
+        "fbuf": np.zeros((1, FEEDFORWARD_HISTORY_LEN)),
         "ep": pack_ema(sc.ema)[None, :].copy(),
-        "es": np.zeros((1, N_ES)),
+        "es": np.zeros((1, N_EMAS)),
         "dhp": dhp,
         "dhs": dhs,
-        "dbufs": np.zeros((1, DELAY_BUFFER_LEN)),
+        "dbufs": np.zeros((1, VALVE_HISTORY_LEN)),
         "ddiag": ddiag,
         "dcp": pack_sha_controller(sc.sha.controller)[None, :].copy(),
         "dcur": np.zeros(1),
         "fref": np.zeros(1),
         "senp": pack_sensors(sc.sensors, dtc)[None, :, :].copy(),
         "sens": sens0,
-        "meas": np.zeros((1, 8)),
+        "meas": np.zeros((1, N_M)),
         "mix": np.zeros(1),
         "kp": pack_ekf(sc.ekf, sc.hydraulics, dtc, leak)[None, :].copy(),
         "ks": ekf_initial_state(0.0)[None, :].copy(),
@@ -281,11 +262,11 @@ def build_station(
 
 def stack_stations(rows: list[dict[str, np.ndarray]], events: np.ndarray | None = None) -> Packed:
     """Stack the one-row arrays of several stations into the kernel's :class:`Packed`, with
-    the event schedule (:func:`twin.safety.supervisor.pack_events`; none by default)."""
+    the event schedule (:func:`twin.safety.events.pack_events`; none by default)."""
     fields = {k: np.ascontiguousarray(np.concatenate([r[k] for r in rows])) for k in rows[0]}
     ev = np.zeros((0, N_EV)) if events is None else np.ascontiguousarray(events, dtype=float)
-    return Packed(**fields, work=np.zeros(WORK_LEN), ev=ev, evs=np.zeros(2, dtype=np.int64),
-                  trips=np.zeros((MAX_LOG, N_LOG)))  # fmt: skip
+    return Packed(**fields, work=np.zeros(N_HW), ev=ev, evs=np.zeros(N_EVC, dtype=np.int64),
+                  trips=np.zeros((MAX_LOG, N_TL)))  # fmt: skip
 
 
 def station_events(sc, station_names: tuple[str, ...], circuits: list) -> np.ndarray:

@@ -21,27 +21,37 @@ import numpy as np
 from twin.config.scenario import Scenario
 from twin.core.errors import ScenarioError
 from twin.engine.build import build_station, stack_stations, station_events
-from twin.engine.kernel import (
-    C_FMEAS,
-    C_FREF,
-    C_SAFETY,
-    C_U,
-    I_DUT_QPOS,
-    I_ROD_DOF,
-    I_ROD_QPOS,
+from twin.engine.kernel import run_ticks
+from twin.engine.mujoco_step import mj_step_pointer
+from twin.engine.slots import (
+    CH_FORCE_MEAS,
+    CH_FORCE_REF,
+    CH_SAFETY_CAUSE,
+    CH_VALVE_CMD,
+    ID_DUT_QPOS,
+    ID_ROD_DOF,
+    ID_ROD_QPOS,
     N_CH,
     STATION_CHANNELS,
-    mj_step_pointer,
-    run_ticks,
 )
-from twin.hydraulics.circuit import (
-    S_PA,
-    S_PB,
-    S_PS,
-)
+from twin.hydraulics.slots import HS_PA, HS_PB, HS_PS
 from twin.io.results import ResultsWriter, TripLog, load_results, write_summary
 from twin.mjcf import load_model
-from twin.safety.supervisor import CAUSES, ES_NLOG, LOG_TRIP, SENSOR_NAMES
+from twin.safety.event_kinds import SENSOR_NAMES
+from twin.safety.slots import (
+    EVC_NLOG,
+    LOG_TRIP,
+    TL_CAUSE,
+    TL_DUT_FORCE,
+    TL_KIND,
+    TL_LIMIT,
+    TL_SENSOR,
+    TL_STATION,
+    TL_TICK,
+    TL_VALUE,
+)
+from twin.safety.supervisor import CAUSES
+from twin.sensors.slots import M_FLC
 
 __all__ = ["RunOutcome", "Simulation", "create_simulation", "reference_signal"]
 
@@ -282,7 +292,7 @@ class Simulation:
                                          % (self.log_every * replay_every) == 0)  # fmt: skip
                     self._replay_append(replay, log_buf[sel, 0], self._qlog[sel])
                     if self.view is not None:
-                        loads = {st: float(self.pk.meas[i, 0] / self.layouts[i].force_ratio)
+                        loads = {st: float(self.pk.meas[i, M_FLC] / self.layouts[i].force_ratio)
                                  for i, st in enumerate(self.station_names)}  # fmt: skip
                         self.view.maybe_update(t_reached, self.data, loads)
                     if code != 0:
@@ -368,20 +378,20 @@ class Simulation:
         """The compiled loop's new trip-log rows into :attr:`trip_log`."""
 
         def entry(r: np.ndarray) -> dict[str, Any]:
-            trip = r[6] == LOG_TRIP
-            sensor = int(r[7])
+            trip = r[TL_KIND] == LOG_TRIP
+            sensor = int(r[TL_SENSOR])
             return {
                 "event": "trip" if trip else "reset",
-                "time_s": float(r[0] * self.dt),
-                "station": self.station_names[int(r[1])],
-                "cause": CAUSES[int(r[2])] if trip else "reset",
+                "time_s": float(r[TL_TICK] * self.dt),
+                "station": self.station_names[int(r[TL_STATION])],
+                "cause": CAUSES[int(r[TL_CAUSE])] if trip else "reset",
                 "sensor": SENSOR_NAMES[sensor] if sensor >= 0 else "",
-                "dut_force_n": float(r[3]),
-                "value": float(r[4]),
-                "limit": float(r[5]),
+                "dut_force_n": float(r[TL_DUT_FORCE]),
+                "value": float(r[TL_VALUE]),
+                "limit": float(r[TL_LIMIT]),
             }
 
-        self.trip_log.collect(self.pk.trips, int(self.pk.evs[ES_NLOG]), entry)
+        self.trip_log.collect(self.pk.trips, int(self.pk.evs[EVC_NLOG]), entry)
 
     def run_metrics(self) -> dict[str, Any]:
         """Metrics only the simulation object knows (not in the logged channels); none here."""
@@ -401,17 +411,17 @@ class Simulation:
         ulim = sc.controller.command_limit
         for i, st in enumerate(self.station_names):
             c0 = 1 + i * N_CH
-            if np.any(rows[:, c0 + C_SAFETY] != 0.0):
+            if np.any(rows[:, c0 + CH_SAFETY_CAUSE] != 0.0):
                 continue  # tripped: the supervisor has taken the load off; no loop to judge
             # cheap test on this chunk's rows first
-            u_now = rows[:, c0 + C_U]
-            e_now = rows[:, c0 + C_FREF] - rows[:, c0 + C_FMEAS]
+            u_now = rows[:, c0 + CH_VALVE_CMD]
+            e_now = rows[:, c0 + CH_FORCE_REF] - rows[:, c0 + CH_FORCE_MEAS]
             if np.max(np.abs(e_now)) <= limit and np.max(np.abs(u_now)) < 0.999 * ulim:
                 continue
             block = np.concatenate(history)
             t = block[:, 0]
-            e = block[:, c0 + C_FREF] - block[:, c0 + C_FMEAS]
-            u = block[:, c0 + C_U]
+            e = block[:, c0 + CH_FORCE_REF] - block[:, c0 + CH_FORCE_MEAS]
+            u = block[:, c0 + CH_VALVE_CMD]
             # lost control: error beyond the limit, or a limit cycle with the valve command
             # saturating alternately (>= 3 periods)
             over = np.flatnonzero(np.abs(e) > limit)
@@ -459,7 +469,7 @@ class Simulation:
         s = (self.pk.dhs if which.startswith("SHA") else self.pk.hs)[station]
         ids = self.pk.ids
         if code == 1:
-            q = ids[station, I_DUT_QPOS] if which.startswith("SHA") else ids[station, I_ROD_QPOS]
+            q = ids[station, ID_DUT_QPOS] if which.startswith("SHA") else ids[station, ID_ROD_QPOS]
             x = self.data.qpos[q]
             return (
                 f"diverged at t = {t:.6g} s: station {st!r} {which} cylinder chamber volume not "
@@ -468,7 +478,7 @@ class Simulation:
         if code == 2:
             return (
                 f"diverged at t = {t:.6g} s: station {st!r} {which} pressure non-finite "
-                f"(p_a = {s[S_PA]!r} Pa, p_b = {s[S_PB]!r} Pa, p_s = {s[S_PS]!r} Pa)"
+                f"(p_a = {s[HS_PA]!r} Pa, p_b = {s[HS_PB]!r} Pa, p_s = {s[HS_PS]!r} Pa)"
             )
-        v = self.data.qvel[ids[station, I_ROD_DOF]]
+        v = self.data.qvel[ids[station, ID_ROD_DOF]]
         return f"diverged at t = {t:.6g} s: station {st!r} MuJoCo state non-finite (v_rod = {v!r})"

@@ -25,11 +25,12 @@ import numpy as np
 
 from twin.core.errors import ScenarioError
 from twin.engine.build import build_station, stack_stations, station_events
-from twin.engine.kernel import N_CH
 from twin.engine.run import Simulation
+from twin.engine.slots import N_CH
 from twin.flight.aircraft import JSBSimAircraft
 from twin.flight.hinge_moments import hinge_moment, load_reference
 from twin.mjcf import load_model
+from twin.sensors.slots import M_X
 
 __all__ = ["RIG_STATIONS", "MissionSimulation"]
 
@@ -166,7 +167,7 @@ def _commands_and_loads(sim, state, trim: bool = False) -> None:
 
 def mission_references(sim, t: np.ndarray) -> np.ndarray:
     """Flight-model exchange for the coming frame; its references held over the frame."""
-    sim.dut_positions = sim.pk.meas[:, 3].copy()  # measured DUT positions (M_X)
+    sim.dut_positions = sim.pk.meas[:, M_X].copy()  # measured DUT positions
     k = sim.k
     if k >= sim.settle_steps:
         ac = sim.aircraft

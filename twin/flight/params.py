@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from twin.core.params import ParamSet, param
 from twin.flight.hinge_moments import SurfaceParams
 
-__all__ = ["FlightParams", "ManoeuvreParams", "default_surfaces"]
+__all__ = ["FlightParams", "LoaderFlightParams", "ManoeuvreParams", "default_surfaces"]
 
 
 @dataclass(frozen=True)
@@ -71,3 +71,12 @@ def default_surfaces() -> dict[str, SurfaceParams]:
             max_hinge_moment_n_m=8000.0,
         ),
     }
+
+
+@dataclass(frozen=True)
+class LoaderFlightParams(ParamSet):
+    """The light aircraft whose stick is followed (JSBSim c172p, trimmed)."""
+
+    altitude_m: float = param(1000.0, "m", "assumed", ge=0.0, le=4000.0)
+    airspeed_m_s: float = param(55.0, "m/s", "assumed: c172p cruise (107 kt)", gt=20.0, lt=80.0)
+    rate_hz: float = param(125.0, "Hz", "assumed", ge=100.0)

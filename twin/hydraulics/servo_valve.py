@@ -51,6 +51,20 @@ from twin.core.errors import ParameterError
 from twin.core.jit import njit
 from twin.hydraulics.orifice import orifice_shape
 from twin.hydraulics.params import ServoValveParams
+from twin.hydraulics.slots import (
+    HL_DQ_AT,
+    HL_DQ_BT,
+    HL_DQ_PA,
+    HL_DQ_PB,
+    HL_LOSS,
+    HL_Q_AT,
+    HL_Q_BT,
+    HL_Q_PA,
+    HL_Q_PB,
+    HL_Q_RETURN,
+    HL_Q_SUPPLY,
+    HL_SPARE,
+)
 
 __all__ = [
     "ValveCoefficients",
@@ -186,7 +200,7 @@ def land_flows(xs, ps, pa, pb, pt, k, underlap, a0, dpl, out) -> None:
         Null lap and leakage opening [1].
     dpl : float
         Laminar transition pressure [Pa].
-    out : ndarray (12,)
+    out : ndarray (N_HL,)
         Written: q_pa, q_at, q_pb, q_bt [m^3/s] (positive in the direction named) and their
         derivatives with respect to the pressure drop d q / d dp [m^3/(s Pa)], then the
         throttling power loss sum(q dp) [W] and the supply and return flows [m^3/s].
@@ -194,21 +208,26 @@ def land_flows(xs, ps, pa, pb, pt, k, underlap, a0, dpl, out) -> None:
     o_pos = max(xs + underlap, 0.0) + a0
     o_neg = max(-xs + underlap, 0.0) + a0
     g, dg = orifice_shape(ps - pa, dpl)
-    out[0] = k * o_pos * g
-    out[4] = k * o_pos * dg
+    out[HL_Q_PA] = k * o_pos * g
+    out[HL_DQ_PA] = k * o_pos * dg
     g, dg = orifice_shape(pa - pt, dpl)
-    out[1] = k * o_neg * g
-    out[5] = k * o_neg * dg
+    out[HL_Q_AT] = k * o_neg * g
+    out[HL_DQ_AT] = k * o_neg * dg
     g, dg = orifice_shape(ps - pb, dpl)
-    out[2] = k * o_neg * g
-    out[6] = k * o_neg * dg
+    out[HL_Q_PB] = k * o_neg * g
+    out[HL_DQ_PB] = k * o_neg * dg
     g, dg = orifice_shape(pb - pt, dpl)
-    out[3] = k * o_pos * g
-    out[7] = k * o_pos * dg
-    out[8] = out[0] * (ps - pa) + out[1] * (pa - pt) + out[2] * (ps - pb) + out[3] * (pb - pt)
-    out[9] = out[0] + out[2]
-    out[10] = out[1] + out[3]
-    out[11] = 0.0
+    out[HL_Q_BT] = k * o_pos * g
+    out[HL_DQ_BT] = k * o_pos * dg
+    out[HL_LOSS] = (
+        out[HL_Q_PA] * (ps - pa)
+        + out[HL_Q_AT] * (pa - pt)
+        + out[HL_Q_PB] * (ps - pb)
+        + out[HL_Q_BT] * (pb - pt)
+    )
+    out[HL_Q_SUPPLY] = out[HL_Q_PA] + out[HL_Q_PB]
+    out[HL_Q_RETURN] = out[HL_Q_AT] + out[HL_Q_BT]
+    out[HL_SPARE] = 0.0
 
 
 @njit

@@ -41,76 +41,85 @@ measured angle, until a ``reset`` event re-arms the loader (bumpless: the model 
 the stick is); a condition that persists trips again at the next tick. Every trip and reset is
 logged (time, cause, value, limit, the pilot's force and the stick angle).
 
-Fault injection (``[[events]]`` of a ``kind = "stick"`` scenario, applied at the first control
-tick at or after ``time_s``): LVDT failure (its rail), stuck, NaN; grip force drop-out (0 N),
-bias, failure (its rail), NaN; motor runaway (the amplifier drives the current to its limit in
-one direction); controller overrun (no controller ticks for a duration: the current is held);
-``estop`` and ``reset``.
+The injected faults and operator inputs are :mod:`twin.safety.loader_events`.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from types import SimpleNamespace
 
 import numpy as np
 
 from twin.core.jit import njit
 from twin.core.params import ParamSet, param
+from twin.safety.event_kinds import LOADER_SENSOR_NAMES
+from twin.safety.layouts import LOADER_LIMITS, LOADER_TRIP_CAUSES
+from twin.safety.slots import (
+    EVC_NLOG,
+    LOG_TRIP,
+    LP_ANGLE,
+    LP_ANGLE_T,
+    LP_DIS,
+    LP_DIS_T,
+    LP_F_RANGE,
+    LP_I_T,
+    LP_IMAX,
+    LP_KTN,
+    LP_MARGIN,
+    LP_ON,
+    LP_RATE,
+    LP_RATE_A,
+    LP_WD_T,
+    LP_X_RANGE,
+    LSEN_ENC,
+    LSEN_F,
+    LSEN_X,
+    LTL_ANGLE,
+    LTL_CAUSE,
+    LTL_FORCE,
+    LTL_KIND,
+    LTL_LIMIT,
+    LTL_SENSOR,
+    LTL_TICK,
+    LTL_VALUE,
+    LTRIP_ARMED,
+    LTRIP_CURRENT_LIMIT,
+    LTRIP_ESTOP,
+    LTRIP_SENSOR_DISAGREEMENT,
+    LTRIP_SENSOR_NAN,
+    LTRIP_SENSOR_RANGE,
+    LTRIP_STICK_ANGLE,
+    LTRIP_STICK_RATE,
+    LTRIP_WATCHDOG,
+    LV_CAUSE,
+    LV_DIS_T,
+    LV_ENC_PREV,
+    LV_ESTOP,
+    LV_I_SIGN,
+    LV_I_T,
+    LV_LAST_CTRL,
+    LV_PRIMED,
+    LV_RATE,
+)
 
 __all__ = [
     "LOADER_CAUSES",
-    "LOADER_EVENT_KINDS",
     "LOADER_SENSORS",
-    "LoaderEventParams",
+    "MAX_LOG",
     "LoaderSafetyParams",
-    "loader_apply_event",
     "loader_supervise",
-    "pack_loader_events",
+    "loader_trip_log",
     "pack_loader_safety",
 ]
 
-LOADER_CAUSES = (
-    "armed", "estop", "sensor_nan", "sensor_range", "watchdog", "sensor_disagreement",
-    "stick_angle", "stick_rate", "current_limit",
-)  # fmt: skip
-(T_NONE, T_ESTOP, T_NAN, T_RANGE, T_WATCHDOG, T_DISAGREE, T_ANGLE, T_RATE,
- T_CURRENT) = range(len(LOADER_CAUSES))  # fmt: skip
-LOADER_SENSORS = ("grip_force", "lvdt", "motor_encoder")
-SN_F, SN_X, SN_ENC = 0, 1, 2
-
-# ---- packed limits (N_LP,) -------------------------------------------------------------------
-(LP_ON, LP_F_RANGE, LP_X_RANGE, LP_MARGIN, LP_WD_T, LP_DIS, LP_DIS_T, LP_ANGLE, LP_ANGLE_T,
- LP_RATE, LP_IMAX, LP_I_T, LP_ENC_Q, LP_GEAR, LP_RATE_A, LP_KTN) = range(16)  # fmt: skip
-N_LP = 16
-
-# ---- supervisor state (N_LV,) ----------------------------------------------------------------
-(LV_CAUSE, LV_ESTOP, LV_LAST_CTRL, LV_DIS_T, LV_I_T, LV_ENC_PREV, LV_RATE, LV_I_SIGN,
- LV_PRIMED) = range(9)  # fmt: skip
-N_LV = 9
-
-# ---- faults (N_LF,): per-sensor mode and value, runaway direction, overrun end ---------------
-FM_OK, FM_DROPOUT, FM_BIAS, FM_STUCK, FM_FIXED, FM_NAN = 0, 1, 2, 3, 4, 5
-LF_MODE, LF_VAL = 0, 2  # 2 modes (grip force, LVDT), 2 values
-LF_RUNAWAY, LF_OVERRUN_UNTIL = 4, 5
-N_LF = 6
-
-LOADER_EVENT_KINDS = (
-    "lvdt_failure", "lvdt_stuck", "grip_force_dropout", "grip_force_bias", "grip_force_failure",
-    "sensor_nan", "motor_runaway", "controller_overrun", "estop", "reset",
-)  # fmt: skip
-(E_X_FAIL, E_X_STUCK, E_F_DROPOUT, E_F_BIAS, E_F_FAIL, E_NAN, E_RUNAWAY, E_OVERRUN, E_ESTOP,
- E_RESET) = range(1, len(LOADER_EVENT_KINDS) + 1)  # fmt: skip
-EV_TICK, EV_CODE, EV_A = 0, 1, 2
-N_EV = 3
-RAIL = -1.25  # assumed: a failed channel reads its amplifier's negative rail, -125 % of range
-
-# ---- log rows: (tick, cause, value, limit, kind, sensor or -1, pilot force, stick angle) ----
-LOG_TRIP, LOG_RESET = 1.0, 2.0
-N_LOG = 8
+#: Trip causes, in the order of their codes (LTRIP_*).
+LOADER_CAUSES = LOADER_TRIP_CAUSES.names
+#: Sensor names, in the order of their codes (LSEN_*).
+LOADER_SENSORS = LOADER_SENSOR_NAMES
+#: Entries of the trip log (rows of LTL_* slots).
 MAX_LOG = 64
-ES_NEXT, ES_NLOG = 0, 1
 
 
 @dataclass(frozen=True)
@@ -165,158 +174,30 @@ class LoaderSafetyParams(ParamSet):
     )
 
 
-@dataclass(frozen=True)
-class LoaderEventParams(ParamSet):
-    """One injected fault or operator input of a control-loader scenario (``[[events]]``)."""
-
-    kind: str = param("estop", "", "scenario", kind=str, choices=LOADER_EVENT_KINDS)
-    time_s: float = param(0.0, "s", "scenario: when the event happens", ge=0.0)
-    sensor: str = param("", "", "scenario: grip_force|lvdt (sensor_nan)", kind=str)
-    bias_n: float = param(0.0, "N", "scenario: grip_force_bias offset", ge=-1e4, le=1e4)
-    direction: float = param(
-        0.0, "1", "scenario: motor_runaway side, +1 or -1 (of the current limit)", ge=-1.0, le=1.0
-    )
-    duration_s: float = param(
-        0.0, "s", "scenario: controller_overrun length (missed control ticks)", ge=0.0, le=1e3
-    )
-
-    NEEDS: ClassVar[dict[str, tuple[str, ...]]] = {
-        "grip_force_bias": ("bias_n",),
-        "sensor_nan": ("sensor",),
-        "motor_runaway": ("direction",),
-        "controller_overrun": ("duration_s",),
-    }
-
-    def _check(self) -> None:
-        defaults = LoaderEventParams.__dataclass_fields__
-        allowed = set(self.NEEDS.get(self.kind, ()))
-        for name in ("sensor", "bias_n", "direction", "duration_s"):
-            if name not in allowed and getattr(self, name) != defaults[name].default:
-                self._fail(name, f"does not apply to kind = {self.kind!r}")
-        for name in allowed:
-            if getattr(self, name) == defaults[name].default:
-                self._fail(name, f"must be set for kind = {self.kind!r}")
-        if self.kind == "sensor_nan" and self.sensor not in LOADER_SENSORS[:2]:
-            self._fail("sensor", f"must be one of {list(LOADER_SENSORS[:2])}")
-        if self.kind == "motor_runaway" and abs(self.direction) != 1.0:
-            self._fail("direction", "must be +1 or -1")
-        if self.kind == "controller_overrun" and self.duration_s <= 0.0:
-            self._fail("duration_s", "must be > 0")
-
-
 def pack_loader_safety(p: LoaderSafetyParams, gear_ratio: float, current_limit_a: float,
                        ktn_n_m_a: float, dt_s: float) -> np.ndarray:  # fmt: skip
     """Row (N_LP,) of the loader supervisor's limits."""
-    v = np.zeros(N_LP)
-    v[LP_ON] = 1.0 if p.enabled else 0.0
-    v[LP_F_RANGE], v[LP_X_RANGE] = p.grip_force_range_n, p.lvdt_range_rad
-    v[LP_MARGIN] = p.sensor_range_margin
-    v[LP_WD_T] = p.watchdog_timeout_s
-    v[LP_DIS], v[LP_DIS_T] = p.lvdt_encoder_disagreement_rad, p.lvdt_encoder_time_s
-    v[LP_ANGLE], v[LP_ANGLE_T] = p.stick_angle_limit_rad, p.stick_angle_torque_n_m
-    v[LP_RATE] = p.stick_rate_limit_rad_s
-    v[LP_IMAX], v[LP_I_T] = current_limit_a, p.current_limit_time_s
-    v[LP_ENC_Q] = 2.0 * math.pi / p.encoder_counts_per_rev
-    v[LP_GEAR] = gear_ratio
-    v[LP_RATE_A] = 1.0 - math.exp(-2.0 * math.pi * p.rate_filter_hz * dt_s)
-    v[LP_KTN] = ktn_n_m_a
-    return v
-
-
-def pack_loader_events(events: tuple, dt_s: float, p: LoaderSafetyParams,
-                       current_limit_a: float) -> np.ndarray:  # fmt: skip
-    """Rows (n, N_EV) of the event schedule, sorted by time (file order at equal times)."""
-    rows = []
-    for n, ev in enumerate(events):
-        code = LOADER_EVENT_KINDS.index(ev.kind) + 1
-        a = 0.0
-        if code == E_X_FAIL:
-            a = RAIL * p.lvdt_range_rad
-        elif code == E_F_FAIL:
-            a = RAIL * p.grip_force_range_n
-        elif code == E_F_BIAS:
-            a = ev.bias_n
-        elif code == E_NAN:
-            a = LOADER_SENSORS.index(ev.sensor)
-        elif code == E_RUNAWAY:
-            a = ev.direction * current_limit_a
-        elif code == E_OVERRUN:
-            a = round(ev.duration_s / dt_s)
-        tick = math.ceil(ev.time_s / dt_s - 1e-9)
-        rows.append((tick, code, a, n))
-    rows.sort(key=lambda r: (r[0], r[3]))
-    out = np.zeros((len(rows), N_EV))
-    for j, r in enumerate(rows):
-        out[j] = r[:N_EV]
-    return out
+    ctx = SimpleNamespace(p=p, gear_ratio=gear_ratio, current_limit_a=current_limit_a,
+                          ktn=ktn_n_m_a, dt=dt_s)  # fmt: skip
+    return LOADER_LIMITS.pack(ctx)
 
 
 # ---- compiled parts --------------------------------------------------------------------------
 @njit
-def loader_sensor_out(flt, s, value) -> float:
-    """Output of sensor ``s`` (0 grip force, 1 LVDT) after its injected fault."""
-    mode = int(flt[LF_MODE + s])
-    if mode == FM_OK:
-        return value
-    if mode == FM_DROPOUT:
-        return 0.0
-    if mode == FM_BIAS:
-        return value + flt[LF_VAL + s]
-    if mode == FM_NAN:
-        return math.nan
-    return flt[LF_VAL + s]  # stuck (value at onset) or the rail
-
-
-@njit
-def _log(trips, evs, tick, kind, cause, value, limit, sensor, force, angle):
-    n = evs[ES_NLOG]
+def loader_trip_log(trips, evs, tick, kind, cause, value, limit, sensor, force, angle):
+    """Append a trip-log row (LTL_*); counts entries beyond the log's length."""
+    n = evs[EVC_NLOG]
     if n < trips.shape[0]:
         r = trips[n]
-        r[0], r[1], r[2], r[3] = tick, cause, value, limit
-        r[4], r[5], r[6], r[7] = kind, sensor, force, angle
-    evs[ES_NLOG] = n + 1
-
-
-@njit
-def loader_apply_event(e, flt, svs, trips, evs, k, f_m, th_m, force, angle):
-    """Apply event row ``e`` at tick ``k`` (``f_m``, ``th_m``: the sensors' outputs before it)."""
-    code = int(e[EV_CODE])
-    if code == E_X_FAIL:
-        flt[LF_MODE + SN_X] = FM_FIXED
-        flt[LF_VAL + SN_X] = e[EV_A]
-    elif code == E_X_STUCK:
-        flt[LF_MODE + SN_X] = FM_STUCK
-        flt[LF_VAL + SN_X] = th_m
-    elif code == E_F_DROPOUT:
-        flt[LF_MODE + SN_F] = FM_DROPOUT
-    elif code == E_F_BIAS:
-        flt[LF_MODE + SN_F] = FM_BIAS
-        flt[LF_VAL + SN_F] = e[EV_A]
-    elif code == E_F_FAIL:
-        flt[LF_MODE + SN_F] = FM_FIXED
-        flt[LF_VAL + SN_F] = e[EV_A]
-    elif code == E_NAN:
-        flt[LF_MODE + int(e[EV_A])] = FM_NAN
-    elif code == E_RUNAWAY:
-        flt[LF_RUNAWAY] = e[EV_A]
-    elif code == E_OVERRUN:
-        flt[LF_OVERRUN_UNTIL] = k + e[EV_A]
-    elif code == E_ESTOP:
-        svs[LV_ESTOP] = 1.0
-    elif code == E_RESET:
-        svs[LV_ESTOP] = 0.0
-        if svs[LV_CAUSE] != T_NONE:
-            svs[LV_CAUSE] = T_NONE
-            svs[LV_DIS_T] = 0.0
-            svs[LV_I_T] = 0.0
-            svs[LV_LAST_CTRL] = k
-            _log(trips, evs, k, LOG_RESET, T_NONE, 0.0, 0.0, -1, force, angle)
+        r[LTL_TICK], r[LTL_CAUSE], r[LTL_VALUE], r[LTL_LIMIT] = tick, cause, value, limit
+        r[LTL_KIND], r[LTL_SENSOR], r[LTL_FORCE], r[LTL_ANGLE] = kind, sensor, force, angle
+    evs[EVC_NLOG] = n + 1
 
 
 @njit
 def _trip(svs, trips, evs, k, cause, value, limit, sensor, force, angle):
     svs[LV_CAUSE] = cause
-    _log(trips, evs, k, LOG_TRIP, cause, value, limit, sensor, force, angle)
+    loader_trip_log(trips, evs, k, LOG_TRIP, cause, value, limit, sensor, force, angle)
     return cause
 
 
@@ -331,38 +212,44 @@ def loader_supervise(vp, svs, trips, evs, k, dt, f_m, th_m, th_enc, i_prev, forc
         svs[LV_RATE] += vp[LP_RATE_A] * (raw - svs[LV_RATE])
     svs[LV_PRIMED] = 1.0
     svs[LV_ENC_PREV] = th_enc
-    if vp[LP_ON] < 0.5 or svs[LV_CAUSE] != T_NONE:
+    if vp[LP_ON] < 0.5 or svs[LV_CAUSE] != LTRIP_ARMED:
         return int(svs[LV_CAUSE])
     if svs[LV_ESTOP] > 0.5:
-        return _trip(svs, trips, evs, k, T_ESTOP, 1.0, 0.0, -1, force, angle)
+        return _trip(svs, trips, evs, k, LTRIP_ESTOP, 1.0, 0.0, -1, force, angle)
     if not math.isfinite(f_m):
-        return _trip(svs, trips, evs, k, T_NAN, f_m, 0.0, SN_F, force, angle)
+        return _trip(svs, trips, evs, k, LTRIP_SENSOR_NAN, f_m, 0.0, LSEN_F, force, angle)
     if not math.isfinite(th_m):
-        return _trip(svs, trips, evs, k, T_NAN, th_m, 0.0, SN_X, force, angle)
+        return _trip(svs, trips, evs, k, LTRIP_SENSOR_NAN, th_m, 0.0, LSEN_X, force, angle)
     mg = 1.0 + vp[LP_MARGIN]
     if abs(f_m) > vp[LP_F_RANGE] * mg:
-        return _trip(svs, trips, evs, k, T_RANGE, f_m, vp[LP_F_RANGE], SN_F, force, angle)
+        return _trip(
+            svs, trips, evs, k, LTRIP_SENSOR_RANGE, f_m, vp[LP_F_RANGE], LSEN_F, force, angle
+        )
     if abs(th_m) > vp[LP_X_RANGE] * mg:
-        return _trip(svs, trips, evs, k, T_RANGE, th_m, vp[LP_X_RANGE], SN_X, force, angle)
+        return _trip(
+            svs, trips, evs, k, LTRIP_SENSOR_RANGE, th_m, vp[LP_X_RANGE], LSEN_X, force, angle
+        )
     late = (k - svs[LV_LAST_CTRL]) * dt
     if late > vp[LP_WD_T] + 0.5 * dt:
-        return _trip(svs, trips, evs, k, T_WATCHDOG, late, vp[LP_WD_T], -1, force, angle)
+        return _trip(svs, trips, evs, k, LTRIP_WATCHDOG, late, vp[LP_WD_T], -1, force, angle)
     dis = abs(th_m - th_enc)
     if dis > vp[LP_DIS]:
         svs[LV_DIS_T] += dt
         if svs[LV_DIS_T] >= vp[LP_DIS_T]:
-            return _trip(svs, trips, evs, k, T_DISAGREE, dis, vp[LP_DIS], SN_X, force, angle)
+            return _trip(
+                svs, trips, evs, k, LTRIP_SENSOR_DISAGREEMENT, dis, vp[LP_DIS], LSEN_X, force, angle
+            )
     else:
         svs[LV_DIS_T] = 0.0
     # the loader driving the stick outward beyond the angle limit (either angle measurement)
     th = th_m if abs(th_m) > abs(th_enc) else th_enc
     t_out = vp[LP_KTN] * i_prev * (1.0 if th > 0.0 else -1.0)
     if abs(th) > vp[LP_ANGLE] and t_out > vp[LP_ANGLE_T]:
-        return _trip(svs, trips, evs, k, T_ANGLE, th, vp[LP_ANGLE], SN_ENC if th == th_enc
-                     else SN_X, force, angle)  # fmt: skip
+        sensor = LSEN_ENC if th == th_enc else LSEN_X
+        return _trip(svs, trips, evs, k, LTRIP_STICK_ANGLE, th, vp[LP_ANGLE], sensor, force, angle)
     w = svs[LV_RATE]
     if abs(w) > vp[LP_RATE]:
-        return _trip(svs, trips, evs, k, T_RATE, w, vp[LP_RATE], SN_ENC, force, angle)
+        return _trip(svs, trips, evs, k, LTRIP_STICK_RATE, w, vp[LP_RATE], LSEN_ENC, force, angle)
     imax = vp[LP_IMAX]
     sign = 1.0 if i_prev > 0.0 else -1.0
     if abs(i_prev) >= imax * (1.0 - 1e-3):
@@ -371,7 +258,7 @@ def loader_supervise(vp, svs, trips, evs, k, dt, f_m, th_m, th_enc, i_prev, forc
         svs[LV_I_SIGN] = sign
         svs[LV_I_T] += dt
         if svs[LV_I_T] >= vp[LP_I_T]:
-            return _trip(svs, trips, evs, k, T_CURRENT, i_prev, imax, -1, force, angle)
+            return _trip(svs, trips, evs, k, LTRIP_CURRENT_LIMIT, i_prev, imax, -1, force, angle)
     else:
         svs[LV_I_T] = 0.0
-    return T_NONE
+    return LTRIP_ARMED

@@ -52,127 +52,122 @@ until an explicit ``reset`` event re-arms the station; a condition that persists
 the next tick. Every trip and reset is logged (time, station, cause, the true force on the DUT,
 the value that tripped and its limit) and reaches ``summary.json``.
 
-Fault injection (``[[events]]`` in a scenario, applied at the first physics step at or after
-``time_s``): load-cell drop-out (output 0 N), bias and stuck value; pressure-sensor failure
-(the transducer's open-loop reading, below range); a NaN channel; servo-valve spool stuck and
-hard-over; hose burst / external leak (a sharp-edged orifice of the given diameter from a
-chamber to atmosphere); supply loss (pump stopped; an ideal source decays to return with a time
-constant); controller overrun (no control ticks for a duration; commands held). ``estop`` and
-``reset`` are operator inputs in the same list.
+The injected faults and operator inputs that exercise it are :mod:`twin.safety.events`.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from types import SimpleNamespace
 
 import numpy as np
 
-from twin.core.errors import ScenarioError
 from twin.core.jit import njit
 from twin.core.params import ParamSet, param
-from twin.hydraulics.circuit import (
-    D_QS,
-    D_QT,
-    D_UDEL,
-    H_AA,
-    H_AB,
-    H_AIR,
-    H_BETA,
-    H_NPOLY,
-    H_PATM,
-    H_SLIM,
-    H_STROKE,
-    H_VA0,
-    H_VB0,
-    H_VCA,
-    H_VCB,
-    H_XMODEL,
-    S_BYPASS,
-    S_LEAK_A,
-    S_LEAK_B,
-    S_PS,
-    S_SPOOL_FAULT,
-    S_SPOOL_HO,
-    S_SUPPLY_LOST,
-    S_SUPPLY_TAU,
-    S_X,
-    SPOOL_HARDOVER,
-    SPOOL_STUCK,
-)
 from twin.hydraulics.cylinder import chamber_volumes
 from twin.hydraulics.oil import effective_bulk_modulus
-from twin.sensors.models import N_SEN, SEN_LC, SEN_PA, SEN_PB, SEN_X, SP_RES, SP_STD
+from twin.hydraulics.slots import (
+    HD_QS,
+    HD_QT,
+    HD_UDEL,
+    HP_AA,
+    HP_AB,
+    HP_AIR,
+    HP_BETA,
+    HP_NPOLY,
+    HP_PATM,
+    HP_SLIM,
+    HP_STROKE,
+    HP_VA0,
+    HP_VB0,
+    HP_VCA,
+    HP_VCB,
+    HP_XMODEL,
+    HS_BYPASS,
+    HS_PS,
+    HS_X,
+)
+from twin.safety.layouts import SAFETY_LIMITS, TRIP_CAUSES
+from twin.safety.slots import (
+    EVC_NLOG,
+    LOG_TRIP,
+    TL_CAUSE,
+    TL_DUT_FORCE,
+    TL_KIND,
+    TL_LIMIT,
+    TL_SENSOR,
+    TL_STATION,
+    TL_TICK,
+    TL_VALUE,
+    TRIP_ARMED,
+    TRIP_DUT_POSITION,
+    TRIP_ESTOP,
+    TRIP_FORCE_ERROR,
+    TRIP_FORCE_LIMIT,
+    TRIP_LEAK_FLOW,
+    TRIP_SENSOR_DISAGREEMENT,
+    TRIP_SENSOR_NAN,
+    TRIP_SENSOR_RANGE,
+    TRIP_SENSOR_STUCK,
+    TRIP_SUPPLY_PRESSURE_LOW,
+    TRIP_VALVE_MONITOR,
+    TRIP_WATCHDOG,
+    VP_DIS,
+    VP_DIS_T,
+    VP_DUT_TRIP,
+    VP_ERR,
+    VP_ERR_ON,
+    VP_ERR_T,
+    VP_LC_RANGE,
+    VP_LEAK,
+    VP_LEAK_T,
+    VP_LEAK_TAU,
+    VP_MARGIN,
+    VP_ON,
+    VP_PMAX,
+    VP_PMIN,
+    VP_STUCK_ON,
+    VP_STUCK_T,
+    VP_SUP_MIN,
+    VP_SUP_T,
+    VP_VM,
+    VP_VM_T,
+    VP_WD_T,
+    VP_X_ON,
+    VP_XMAX,
+    VP_XMIN,
+    VS_CAUSE,
+    VS_DIS_T,
+    VS_ERR_T,
+    VS_ESTOP,
+    VS_LAST,
+    VS_LAST_CTRL,
+    VS_LEAK_ON,
+    VS_LEAK_PA,
+    VS_LEAK_PB,
+    VS_LEAK_Q,
+    VS_LEAK_T,
+    VS_STUCK_T,
+    VS_SUP_T,
+    VS_TRIP_T,
+    VS_VM_T,
+)
+from twin.sensors.slots import N_SEN, SEN_LC, SEN_PA, SEN_PB, SEN_X
 
 __all__ = [
     "CAUSES",
-    "EVENT_KINDS",
-    "EventParams",
+    "MAX_LOG",
     "SafetyParams",
-    "apply_sensor_fault",
-    "pack_events",
     "pack_safety",
     "supervise",
+    "trip_log",
 ]
 
-# ---- trip causes (log and channel codes) -----------------------------------------------------
-CAUSES = (
-    "armed", "estop", "sensor_nan", "sensor_range", "sensor_stuck", "sensor_disagreement",
-    "force_limit", "force_error", "dut_position", "supply_pressure_low", "watchdog",
-    "valve_monitor", "leak_flow",
-)  # fmt: skip
-(
-    T_NONE, T_ESTOP, T_NAN, T_RANGE, T_STUCK, T_DISAGREE, T_FORCE, T_ERROR, T_POSITION,
-    T_SUPPLY, T_WATCHDOG, T_VALVE, T_LEAK,
-) = range(len(CAUSES))  # fmt: skip
-SENSOR_NAMES = ("load_cell", "pressure_a", "pressure_b", "dut_position")
-
-# ---- packed supervisor parameters (ns, N_VP) ------------------------------------------------
-(
-    VP_ON, VP_DUT_TRIP, VP_ERR, VP_ERR_T, VP_XMIN, VP_XMAX, VP_LC_RANGE, VP_PMIN, VP_PMAX,
-    VP_MARGIN, VP_STUCK_T, VP_DIS, VP_DIS_T, VP_SUP_MIN, VP_SUP_T, VP_WD_T, VP_PS_SET,
-    VP_ERR_ON, VP_X_ON, VP_VM, VP_VM_T, VP_LEAK, VP_LEAK_TAU, VP_LEAK_T,
-) = range(24)  # fmt: skip
-VP_STUCK_ON = 24  # 4 flags, one per sensor
-N_VP = VP_STUCK_ON + N_SEN
-
-# ---- supervisor state (ns, N_VS) ------------------------------------------------------------
-VS_CAUSE, VS_TRIP_T, VS_ERR_T, VS_DIS_T, VS_SUP_T, VS_LAST_CTRL, VS_ESTOP = 0, 1, 2, 3, 4, 5, 6
-VS_VM_T = 7
-VS_LEAK_Q, VS_LEAK_T, VS_LEAK_PA, VS_LEAK_PB, VS_LEAK_ON = 8, 9, 10, 11, 12
-VS_STUCK_T = 13  # 4 timers
-VS_LAST = VS_STUCK_T + N_SEN  # 4 last outputs
-N_VS = VS_LAST + N_SEN
-
-# ---- fault state (ns, N_FL): per-sensor mode and value, controller overrun ------------------
-FM_OK, FM_DROPOUT, FM_BIAS, FM_STUCK, FM_FIXED, FM_NAN = 0, 1, 2, 3, 4, 5
-FL_MODE = 0  # 4 modes
-FL_VAL = FL_MODE + N_SEN  # 4 values
-FL_OVERRUN_UNTIL = FL_VAL + N_SEN  # physics step index the controller resumes at
-N_FL = FL_OVERRUN_UNTIL + 1
-
-# ---- events: rows (tick, station or -1 = all, code, a, b) -----------------------------------
-EVENT_KINDS = (
-    "load_cell_dropout", "load_cell_bias", "load_cell_stuck", "pressure_sensor_failure",
-    "sensor_nan", "spool_stuck", "spool_hardover", "hose_burst", "external_leak",
-    "supply_loss", "controller_overrun", "estop", "reset",
-)  # fmt: skip
-(
-    E_LC_DROPOUT, E_LC_BIAS, E_LC_STUCK, E_P_FAIL, E_NAN, E_SPOOL_STUCK, E_SPOOL_HO,
-    E_BURST, E_LEAK, E_SUPPLY, E_OVERRUN, E_ESTOP, E_RESET,
-) = range(1, len(EVENT_KINDS) + 1)  # fmt: skip
-EV_TICK, EV_STATION, EV_CODE, EV_A, EV_B = 0, 1, 2, 3, 4
-N_EV = 5
-
-# ---- trip log rows: (tick, station, cause, DUT force, value, limit, kind, sensor or -1) -----
-LOG_TRIP, LOG_RESET = 1.0, 2.0
-N_LOG = 8
+#: Trip causes, in the order of their codes (TRIP_*; the ``safety_cause`` channel).
+CAUSES = TRIP_CAUSES.names
+#: Entries of the trip log (rows of TL_* slots).
 MAX_LOG = 64
-# event-state slots (ints): next event, log entries written
-ES_NEXT, ES_NLOG = 0, 1
-
-_CD_ORIFICE = 0.61  # assumed: sharp-edged orifice discharge coefficient (burst, leak)
 
 
 @dataclass(frozen=True)
@@ -285,286 +280,58 @@ class SafetyParams(ParamSet):
             self._fail("pressure_range_min_pa", "must be below pressure_range_max_pa")
 
 
-@dataclass(frozen=True)
-class EventParams(ParamSet):
-    """One injected fault or operator input (an entry of ``[[events]]``)."""
-
-    kind: str = param("estop", "", "scenario", kind=str, choices=EVENT_KINDS)
-    time_s: float = param(0.0, "s", "scenario: when the event happens", ge=0.0)
-    station: str = param(
-        "", "", "scenario: station name ('' = the only station; all stations for estop/reset)",
-        kind=str,
-    )  # fmt: skip
-    sensor: str = param(
-        "", "", "scenario: pressure_a|pressure_b (pressure_sensor_failure); load_cell, "
-        "pressure_a or pressure_b (sensor_nan)", kind=str,
-    )  # fmt: skip
-    chamber: str = param("", "", "scenario: a|b (hose_burst, external_leak)", kind=str)
-    bias_n: float = param(0.0, "N", "scenario: load_cell_bias offset", ge=-1e6, le=1e6)
-    direction: float = param(
-        0.0, "1", "scenario: spool_hardover side, +1 or -1 (of the spool limit)", ge=-1.0, le=1.0
-    )
-    orifice_diameter_m: float = param(
-        0.0, "m", "scenario: hose_burst / external_leak equivalent orifice", ge=0.0, le=0.05
-    )
-    duration_s: float = param(
-        0.0, "s", "scenario: controller_overrun length (missed control ticks)", ge=0.0, le=1e3
-    )
-    decay_time_s: float = param(
-        0.0,
-        "s",
-        "scenario: supply_loss of an ideal source, time constant of the pressure decay "
-        "(a pump supply decays by itself)",
-        ge=0.0,
-        le=1e3,
-    )
-
-    #: fields each kind needs (besides kind, time_s, station) and must be set
-    NEEDS: ClassVar[dict[str, tuple[str, ...]]] = {
-        "load_cell_bias": ("bias_n",),
-        "pressure_sensor_failure": ("sensor",),
-        "sensor_nan": ("sensor",),
-        "spool_hardover": ("direction",),
-        "hose_burst": ("chamber", "orifice_diameter_m"),
-        "external_leak": ("chamber", "orifice_diameter_m"),
-        "controller_overrun": ("duration_s",),
-    }
-    OPTIONAL: ClassVar[dict[str, tuple[str, ...]]] = {"supply_loss": ("decay_time_s",)}
-
-    def _check(self) -> None:
-        defaults = EventParams.__dataclass_fields__
-        allowed = set(self.NEEDS.get(self.kind, ())) | set(self.OPTIONAL.get(self.kind, ()))
-        for name in ("sensor", "chamber", "bias_n", "direction", "orifice_diameter_m",
-                     "duration_s", "decay_time_s"):  # fmt: skip
-            value = getattr(self, name)
-            if name not in allowed and value != defaults[name].default:
-                self._fail(name, f"does not apply to kind = {self.kind!r}")
-        for name in self.NEEDS.get(self.kind, ()):
-            if getattr(self, name) == defaults[name].default:
-                self._fail(name, f"must be set for kind = {self.kind!r}")
-        if self.kind == "pressure_sensor_failure" and self.sensor not in SENSOR_NAMES[1:3]:
-            self._fail("sensor", "must be 'pressure_a' or 'pressure_b'")
-        if self.kind == "sensor_nan" and self.sensor not in SENSOR_NAMES[:3]:
-            # the DUT position also feeds the DUT's own loop in the twin: a NaN there is the
-            # DUT's failure, not the rig's
-            self._fail("sensor", f"must be one of {list(SENSOR_NAMES[:3])}")
-        if self.chamber and self.chamber not in ("a", "b"):
-            self._fail("chamber", "must be 'a' or 'b'")
-        if self.kind == "spool_hardover" and abs(self.direction) != 1.0:
-            self._fail("direction", "must be +1 or -1")
-        if self.kind == "controller_overrun" and self.duration_s <= 0.0:
-            self._fail("duration_s", "must be > 0")
-
-
-def leak_coefficient(diameter_m: float, density_kg_m3: float) -> float:
-    """Flow coefficient K [m^3/(s Pa^0.5)] of a sharp-edged orifice: q = K sqrt(dp)."""
-    area = math.pi * diameter_m**2 / 4.0
-    return _CD_ORIFICE * area * math.sqrt(2.0 / density_kg_m3)
-
-
 def pack_safety(p: SafetyParams, sensors_packed: np.ndarray, supply_pressure_pa: float,
                 force_mode: bool, has_dut: bool) -> np.ndarray:  # fmt: skip
     """Row (N_VP,) of one station's supervisor limits."""
-    v = np.zeros(N_VP)
-    v[VP_ON] = 1.0 if p.enabled else 0.0
-    v[VP_DUT_TRIP] = p.dut_force_trip_n
-    v[VP_ERR] = p.force_error_trip_n
-    v[VP_ERR_T] = p.force_error_time_s
-    v[VP_XMIN], v[VP_XMAX] = p.dut_position_min_m, p.dut_position_max_m
-    v[VP_LC_RANGE] = p.load_cell_range_n
-    v[VP_PMIN], v[VP_PMAX] = p.pressure_range_min_pa, p.pressure_range_max_pa
-    v[VP_MARGIN] = p.sensor_range_margin
-    v[VP_STUCK_T] = p.sensor_stuck_time_s
-    v[VP_DIS], v[VP_DIS_T] = p.sensor_disagreement_trip_n, p.sensor_disagreement_time_s
-    v[VP_SUP_MIN] = p.supply_pressure_min_fraction * supply_pressure_pa
-    v[VP_SUP_T] = p.supply_low_time_s
-    v[VP_WD_T] = p.watchdog_timeout_s
-    v[VP_VM], v[VP_VM_T] = p.valve_monitor_trip, p.valve_monitor_time_s
-    v[VP_LEAK], v[VP_LEAK_TAU], v[VP_LEAK_T] = (
-        p.leak_flow_trip_m3_s, p.leak_filter_time_s, p.leak_time_s,
-    )  # fmt: skip
-    v[VP_PS_SET] = supply_pressure_pa
-    v[VP_ERR_ON] = 1.0 if force_mode else 0.0
-    v[VP_X_ON] = 1.0 if has_dut else 0.0
-    for i in range(N_SEN):
-        std, res = sensors_packed[i, SP_STD], sensors_packed[i, SP_RES]
-        v[VP_STUCK_ON + i] = 1.0 if (std > 0.0 and std > res) else 0.0
-    return v
-
-
-def pack_events(events: tuple, station_names: tuple[str, ...], dt_s: float,
-                density_kg_m3: tuple[float, ...], pressure_range: tuple[float, float],
-                spool_limit: tuple[float, ...]) -> np.ndarray:  # fmt: skip
-    """Rows (n, N_EV) of the event schedule, sorted by time (stable: file order at equal times).
-
-    Station names resolve to indices; '' means the only station (faults) or all (estop,
-    reset). The pressure-failure reading is the transducer's open 4-20 mA loop: -25 % of span.
-    """
-    rows = []
-    for n, ev in enumerate(events):
-        path = f"events[{n}]"
-        if ev.station:
-            if ev.station not in station_names:
-                raise ScenarioError(
-                    f"{path}.station = {ev.station!r}: not a station of this scenario; known: "
-                    f"{', '.join(station_names)}"
-                )
-            st = station_names.index(ev.station)
-        elif ev.kind in ("estop", "reset"):
-            st = -1
-        elif len(station_names) == 1:
-            st = 0
-        else:
-            raise ScenarioError(
-                f"{path}.station: must name one of {', '.join(station_names)} for kind = "
-                f"{ev.kind!r} (several stations)"
-            )
-        code = EVENT_KINDS.index(ev.kind) + 1
-        a = b = 0.0
-        if code == E_LC_BIAS:
-            a = ev.bias_n
-        elif code == E_P_FAIL:
-            a = SENSOR_NAMES.index(ev.sensor)
-            lo, hi = pressure_range
-            b = lo - 0.25 * (hi - lo)
-        elif code == E_NAN:
-            a = SENSOR_NAMES.index(ev.sensor)
-        elif code == E_SPOOL_HO:
-            a = ev.direction * spool_limit[max(st, 0)]
-        elif code in (E_BURST, E_LEAK):
-            a = 0.0 if ev.chamber == "a" else 1.0
-            b = leak_coefficient(ev.orifice_diameter_m, density_kg_m3[max(st, 0)])
-        elif code == E_SUPPLY:
-            a = ev.decay_time_s
-        elif code == E_OVERRUN:
-            a = round(ev.duration_s / dt_s)
-        tick = math.ceil(ev.time_s / dt_s - 1e-9)
-        rows.append((tick, st, code, a, b, n))
-    rows.sort(key=lambda r: (r[0], r[5]))
-    out = np.zeros((len(rows), N_EV))
-    for j, r in enumerate(rows):
-        out[j] = r[:N_EV]
-    return out
+    ctx = SimpleNamespace(p=p, sensors=sensors_packed, supply_pressure_pa=supply_pressure_pa,
+                          force_mode=force_mode, has_dut=has_dut)  # fmt: skip
+    return SAFETY_LIMITS.pack(ctx)
 
 
 # ---- compiled parts --------------------------------------------------------------------------
 @njit
-def apply_sensor_fault(flt, i, sensor, value) -> float:
-    """The output of sensor ``sensor`` of station ``i`` after its injected fault."""
-    mode = int(flt[i, FL_MODE + sensor])
-    if mode == FM_OK:
-        return value
-    if mode == FM_DROPOUT:
-        return 0.0
-    if mode == FM_BIAS:
-        return value + flt[i, FL_VAL + sensor]
-    if mode == FM_NAN:
-        return math.nan
-    return flt[i, FL_VAL + sensor]  # stuck (value at onset) or fixed reading
-
-
-@njit
-def apply_event(pk, e, ns):
-    """Apply event row ``e``: set fault flags, the E-stop input or reset the latch."""
-    code = int(e[EV_CODE])
-    st = int(e[EV_STATION])
-    i0, i1 = (0, ns) if st < 0 else (st, st + 1)
-    for i in range(i0, i1):
-        flt = pk.flt
-        if code == E_LC_DROPOUT:
-            flt[i, FL_MODE + SEN_LC] = FM_DROPOUT
-        elif code == E_LC_BIAS:
-            flt[i, FL_MODE + SEN_LC] = FM_BIAS
-            flt[i, FL_VAL + SEN_LC] = e[EV_A]
-        elif code == E_LC_STUCK:
-            flt[i, FL_MODE + SEN_LC] = FM_STUCK
-            flt[i, FL_VAL + SEN_LC] = pk.meas[i, 0]
-        elif code == E_P_FAIL:
-            s = int(e[EV_A])
-            flt[i, FL_MODE + s] = FM_FIXED
-            flt[i, FL_VAL + s] = e[EV_B]
-        elif code == E_NAN:
-            flt[i, FL_MODE + int(e[EV_A])] = FM_NAN
-        elif code == E_SPOOL_STUCK:
-            pk.hs[i, S_SPOOL_FAULT] = SPOOL_STUCK
-        elif code == E_SPOOL_HO:
-            pk.hs[i, S_SPOOL_FAULT] = SPOOL_HARDOVER
-            pk.hs[i, S_SPOOL_HO] = e[EV_A]
-        elif code == E_BURST or code == E_LEAK:
-            pk.hs[i, S_LEAK_B if e[EV_A] > 0.5 else S_LEAK_A] += e[EV_B]
-        elif code == E_SUPPLY:
-            pk.hs[i, S_SUPPLY_LOST] = 1.0
-            pk.hs[i, S_SUPPLY_TAU] = e[EV_A]
-        elif code == E_ESTOP:
-            pk.svs[i, VS_ESTOP] = 1.0
-        elif code == E_RESET:
-            pk.svs[i, VS_ESTOP] = 0.0
-            if pk.svs[i, VS_CAUSE] != T_NONE:
-                pk.svs[i, VS_CAUSE] = T_NONE
-                pk.svs[i, VS_ERR_T] = 0.0
-                pk.svs[i, VS_DIS_T] = 0.0
-                pk.svs[i, VS_SUP_T] = 0.0
-                pk.svs[i, VS_VM_T] = 0.0
-                pk.svs[i, VS_LEAK_T] = 0.0
-                pk.svs[i, VS_LEAK_ON] = 0.0  # restart the oil balance from the new pressures
-                pk.svs[i, VS_LEAK_Q] = 0.0
-                for s in range(N_SEN):
-                    pk.svs[i, VS_STUCK_T + s] = 0.0
-                pk.hs[i, S_BYPASS] = 1.0
-                _log(pk.trips, pk.evs, i, e[EV_TICK], LOG_RESET, T_NONE, 0.0, 0.0, 0.0, -1)
-
-
-@njit
-def overrun_start(pk, e, k, ns):
-    """A controller overrun from step ``k``: no control ticks for ``e[EV_A]`` steps."""
-    st = int(e[EV_STATION])
-    i0, i1 = (0, ns) if st < 0 else (st, st + 1)
-    for i in range(i0, i1):
-        pk.flt[i, FL_OVERRUN_UNTIL] = k + e[EV_A]
-
-
-@njit
-def _log(trips, evs, i, tick, kind, cause, dut_force, value, limit, sensor):
-    n = evs[ES_NLOG]
+def trip_log(trips, evs, i, tick, kind, cause, dut_force, value, limit, sensor):
+    """Append a trip-log row (TL_*) of station ``i``; counts entries beyond the log's length."""
+    n = evs[EVC_NLOG]
     if n < trips.shape[0]:
         row = trips[n]
-        row[0] = tick
-        row[1] = i
-        row[2] = cause
-        row[3] = dut_force
-        row[4] = value
-        row[5] = limit
-        row[6] = kind
-        row[7] = sensor
-    evs[ES_NLOG] = n + 1
+        row[TL_TICK] = tick
+        row[TL_STATION] = i
+        row[TL_CAUSE] = cause
+        row[TL_DUT_FORCE] = dut_force
+        row[TL_VALUE] = value
+        row[TL_LIMIT] = limit
+        row[TL_KIND] = kind
+        row[TL_SENSOR] = sensor
+    evs[EVC_NLOG] = n + 1
 
 
 @njit
 def _trip(svs, hs, trips, evs, i, k, cause, dut_force, value, limit, sensor):
     svs[VS_CAUSE] = cause
     svs[VS_TRIP_T] = k
-    hs[S_BYPASS] = 0.0
-    _log(trips, evs, i, k, LOG_TRIP, cause, dut_force, value, limit, sensor)
+    hs[HS_BYPASS] = 0.0
+    trip_log(trips, evs, i, k, LOG_TRIP, cause, dut_force, value, limit, sensor)
 
 
 @njit
 def _leak_rate(svp, svs, hp, diag, pa_m, pb_m, x_rod, v_rod, dtc) -> float:
     """Low-passed oil-balance leak flow [m^3/s] of the load circuit (see the module table)."""
-    va, vb = chamber_volumes(x_rod, hp[H_AA], hp[H_AB], hp[H_STROKE], hp[H_VA0], hp[H_VB0])
-    if hp[H_XMODEL] > 0.5:  # the pressure sensors sit on the containers; count their oil too
-        va += hp[H_VCA]
-        vb += hp[H_VCB]
+    va, vb = chamber_volumes(x_rod, hp[HP_AA], hp[HP_AB], hp[HP_STROKE], hp[HP_VA0], hp[HP_VB0])
+    if hp[HP_XMODEL] > 0.5:  # the pressure sensors sit on the containers; count their oil too
+        va += hp[HP_VCA]
+        vb += hp[HP_VCB]
     if svs[VS_LEAK_ON] < 0.5:  # first tick: no previous pressures yet
         svs[VS_LEAK_ON] = 1.0
         svs[VS_LEAK_PA] = pa_m
         svs[VS_LEAK_PB] = pb_m
         return 0.0
-    ba = effective_bulk_modulus(pa_m, hp[H_BETA], hp[H_AIR], hp[H_NPOLY], hp[H_PATM])
-    bb = effective_bulk_modulus(pb_m, hp[H_BETA], hp[H_AIR], hp[H_NPOLY], hp[H_PATM])
+    ba = effective_bulk_modulus(pa_m, hp[HP_BETA], hp[HP_AIR], hp[HP_NPOLY], hp[HP_PATM])
+    bb = effective_bulk_modulus(pb_m, hp[HP_BETA], hp[HP_AIR], hp[HP_NPOLY], hp[HP_PATM])
     taken = (va / ba * (pa_m - svs[VS_LEAK_PA]) + vb / bb * (pb_m - svs[VS_LEAK_PB])) / dtc
     svs[VS_LEAK_PA] = pa_m
     svs[VS_LEAK_PB] = pb_m
-    raw = diag[D_QS] - diag[D_QT] - taken - (hp[H_AA] - hp[H_AB]) * v_rod
+    raw = diag[HD_QS] - diag[HD_QT] - taken - (hp[HP_AA] - hp[HP_AB]) * v_rod
     alpha = 1.0 - math.exp(-dtc / svp[VP_LEAK_TAU])
     svs[VS_LEAK_Q] += alpha * (raw - svs[VS_LEAK_Q])
     return svs[VS_LEAK_Q]
@@ -576,11 +343,11 @@ def supervise(svp, svs, hs, hp, diag, trips, evs, i, k, dt, dtc, ratio, dut_forc
     """One supervisor tick of station ``i`` at physics step ``k`` (a control tick): its limits
     ``svp``, state ``svs``, the load circuit's parameters ``hp``, state ``hs`` and last step's
     bookkeeping ``diag``, the trip log. Returns the trip cause (0 = armed)."""
-    if svp[VP_ON] < 0.5 or svs[VS_CAUSE] != T_NONE:
+    if svp[VP_ON] < 0.5 or svs[VS_CAUSE] != TRIP_ARMED:
         return int(svs[VS_CAUSE])
     if svs[VS_ESTOP] > 0.5:
-        _trip(svs, hs, trips, evs, i, k, T_ESTOP, dut_force_true, 1.0, 0.0, -1)
-        return T_ESTOP
+        _trip(svs, hs, trips, evs, i, k, TRIP_ESTOP, dut_force_true, 1.0, 0.0, -1)
+        return TRIP_ESTOP
     # sensor validity: finite, in range, not stuck
     outs = (f_lc_m, pa_m, pb_m, x_m)
     lc = svp[VP_LC_RANGE]
@@ -591,8 +358,8 @@ def supervise(svp, svs, hs, hp, diag, trips, evs, i, k, dt, dtc, ratio, dut_forc
         if s == SEN_X and svp[VP_X_ON] < 0.5:
             continue
         if not math.isfinite(y):
-            _trip(svs, hs, trips, evs, i, k, T_NAN, dut_force_true, y, 0.0, s)
-            return T_NAN
+            _trip(svs, hs, trips, evs, i, k, TRIP_SENSOR_NAN, dut_force_true, y, 0.0, s)
+            return TRIP_SENSOR_NAN
         if s == SEN_LC:
             bad = abs(y) > lc * (1.0 + mg)
             lim = lc
@@ -603,14 +370,26 @@ def supervise(svp, svs, hs, hp, diag, trips, evs, i, k, dt, dtc, ratio, dut_forc
             bad = False
             lim = 0.0
         if bad:
-            _trip(svs, hs, trips, evs, i, k, T_RANGE, dut_force_true, y, lim, s)
-            return T_RANGE
+            _trip(svs, hs, trips, evs, i, k, TRIP_SENSOR_RANGE, dut_force_true, y, lim, s)
+            return TRIP_SENSOR_RANGE
         if svp[VP_STUCK_ON + s] > 0.5:
             if y == svs[VS_LAST + s]:
                 svs[VS_STUCK_T + s] += dtc
                 if svs[VS_STUCK_T + s] >= svp[VP_STUCK_T]:
-                    _trip(svs, hs, trips, evs, i, k, T_STUCK, dut_force_true, y, svp[VP_STUCK_T], s)
-                    return T_STUCK
+                    _trip(
+                        svs,
+                        hs,
+                        trips,
+                        evs,
+                        i,
+                        k,
+                        TRIP_SENSOR_STUCK,
+                        dut_force_true,
+                        y,
+                        svp[VP_STUCK_T],
+                        s,
+                    )
+                    return TRIP_SENSOR_STUCK
             else:
                 svs[VS_STUCK_T + s] = 0.0
         svs[VS_LAST + s] = y
@@ -619,33 +398,71 @@ def supervise(svp, svs, hs, hp, diag, trips, evs, i, k, dt, dtc, ratio, dut_forc
     if dis > svp[VP_DIS]:
         svs[VS_DIS_T] += dtc
         if svs[VS_DIS_T] >= svp[VP_DIS_T]:
-            _trip(svs, hs, trips, evs, i, k, T_DISAGREE, dut_force_true, dis, svp[VP_DIS], -1)
-            return T_DISAGREE
+            _trip(
+                svs,
+                hs,
+                trips,
+                evs,
+                i,
+                k,
+                TRIP_SENSOR_DISAGREEMENT,
+                dut_force_true,
+                dis,
+                svp[VP_DIS],
+                -1,
+            )
+            return TRIP_SENSOR_DISAGREEMENT
     else:
         svs[VS_DIS_T] = 0.0
     # force on the DUT, from either force measurement
     f_dut = max(abs(f_lc_m), abs(f_p)) / ratio
     if f_dut > svp[VP_DUT_TRIP]:
-        _trip(svs, hs, trips, evs, i, k, T_FORCE, dut_force_true, f_dut, svp[VP_DUT_TRIP], -1)
-        return T_FORCE
+        _trip(
+            svs, hs, trips, evs, i, k, TRIP_FORCE_LIMIT, dut_force_true, f_dut, svp[VP_DUT_TRIP], -1
+        )
+        return TRIP_FORCE_LIMIT
     if svp[VP_ERR_ON] > 0.5:
         if abs(err) > svp[VP_ERR]:
             svs[VS_ERR_T] += dtc
             if svs[VS_ERR_T] >= svp[VP_ERR_T]:
-                _trip(svs, hs, trips, evs, i, k, T_ERROR, dut_force_true, abs(err), svp[VP_ERR], -1)
-                return T_ERROR
+                _trip(
+                    svs,
+                    hs,
+                    trips,
+                    evs,
+                    i,
+                    k,
+                    TRIP_FORCE_ERROR,
+                    dut_force_true,
+                    abs(err),
+                    svp[VP_ERR],
+                    -1,
+                )
+                return TRIP_FORCE_ERROR
         else:
             svs[VS_ERR_T] = 0.0
     if svp[VP_X_ON] > 0.5 and (x_m < svp[VP_XMIN] or x_m > svp[VP_XMAX]):
-        _trip(svs, hs, trips, evs, i, k, T_POSITION, dut_force_true, x_m,
+        _trip(svs, hs, trips, evs, i, k, TRIP_DUT_POSITION, dut_force_true, x_m,
               svp[VP_XMIN] if x_m < svp[VP_XMIN] else svp[VP_XMAX], SEN_X)  # fmt: skip
-        return T_POSITION
-    ps = hs[S_PS]
+        return TRIP_DUT_POSITION
+    ps = hs[HS_PS]
     if ps < svp[VP_SUP_MIN]:
         svs[VS_SUP_T] += dtc
         if svs[VS_SUP_T] >= svp[VP_SUP_T]:
-            _trip(svs, hs, trips, evs, i, k, T_SUPPLY, dut_force_true, ps, svp[VP_SUP_MIN], -1)
-            return T_SUPPLY
+            _trip(
+                svs,
+                hs,
+                trips,
+                evs,
+                i,
+                k,
+                TRIP_SUPPLY_PRESSURE_LOW,
+                dut_force_true,
+                ps,
+                svp[VP_SUP_MIN],
+                -1,
+            )
+            return TRIP_SUPPLY_PRESSURE_LOW
     else:
         svs[VS_SUP_T] = 0.0
     # oil balance (before the other checks can return: its filter runs every tick)
@@ -653,23 +470,25 @@ def supervise(svp, svs, hs, hp, diag, trips, evs, i, k, dt, dtc, ratio, dut_forc
     if leak > svp[VP_LEAK]:
         svs[VS_LEAK_T] += dtc
         if svs[VS_LEAK_T] >= svp[VP_LEAK_T]:
-            _trip(svs, hs, trips, evs, i, k, T_LEAK, dut_force_true, leak, svp[VP_LEAK], -1)
-            return T_LEAK
+            _trip(svs, hs, trips, evs, i, k, TRIP_LEAK_FLOW, dut_force_true, leak, svp[VP_LEAK], -1)
+            return TRIP_LEAK_FLOW
     else:
         svs[VS_LEAK_T] = 0.0
     # valve monitor: spool against the command it was given (after delay and hysteresis)
-    slim = hp[H_SLIM]
-    u_in = min(max(diag[D_UDEL], -slim), slim)
-    dev = abs(hs[S_X] - u_in)
+    slim = hp[HP_SLIM]
+    u_in = min(max(diag[HD_UDEL], -slim), slim)
+    dev = abs(hs[HS_X] - u_in)
     if dev > svp[VP_VM]:
         svs[VS_VM_T] += dtc
         if svs[VS_VM_T] >= svp[VP_VM_T]:
-            _trip(svs, hs, trips, evs, i, k, T_VALVE, dut_force_true, dev, svp[VP_VM], -1)
-            return T_VALVE
+            _trip(
+                svs, hs, trips, evs, i, k, TRIP_VALVE_MONITOR, dut_force_true, dev, svp[VP_VM], -1
+            )
+            return TRIP_VALVE_MONITOR
     else:
         svs[VS_VM_T] = 0.0
     if (k - svs[VS_LAST_CTRL]) * dt > svp[VP_WD_T] + 0.5 * dt:
-        _trip(svs, hs, trips, evs, i, k, T_WATCHDOG, dut_force_true, (k - svs[VS_LAST_CTRL]) * dt,
-              svp[VP_WD_T], -1)  # fmt: skip
-        return T_WATCHDOG
-    return T_NONE
+        late = (k - svs[VS_LAST_CTRL]) * dt
+        _trip(svs, hs, trips, evs, i, k, TRIP_WATCHDOG, dut_force_true, late, svp[VP_WD_T], -1)
+        return TRIP_WATCHDOG
+    return TRIP_ARMED

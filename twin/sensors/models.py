@@ -25,27 +25,27 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import numpy as np
 
 from twin.core.jit import njit
 from twin.core.params import ParamSet, param
+from twin.sensors.layouts import SENSOR_FIELDS
+from twin.sensors.slots import N_SEN, N_SENF, SENF_ALPHA, SENF_OFF, SENF_RES, SENF_STD
 
 __all__ = [
     "LoadCellSensorParams",
     "PositionSensorParams",
     "PressureSensorParams",
     "SensorSet",
+    "StickSensorParams",
     "pack_sensors",
     "sense",
 ]
 
 # sensor order in the packed rows and the noise array
-SEN_LC, SEN_PA, SEN_PB, SEN_X = 0, 1, 2, 3
-N_SEN = 4
 # per-sensor packed fields
-SP_ALPHA, SP_STD, SP_RES, SP_OFF = 0, 1, 2, 3
-N_SPF = 4
 
 
 @dataclass(frozen=True)
@@ -89,8 +89,8 @@ class SensorSet:
 
 
 def pack_sensors(s: SensorSet, dt_s: float) -> np.ndarray:
-    """Rows (N_SEN, N_SPF): low-pass factor, noise std, resolution, offset."""
-    out = np.zeros((N_SEN, N_SPF))
+    """Rows (N_SEN, N_SENF): low-pass factor, noise std, resolution, offset."""
+    out = np.zeros((N_SEN, N_SENF))
     rows = [
         (s.load_cell.bandwidth_hz, s.load_cell.noise_std_n, s.load_cell.resolution_n,
          s.load_cell.offset_n),
@@ -102,16 +102,28 @@ def pack_sensors(s: SensorSet, dt_s: float) -> np.ndarray:
          s.dut_position.offset_m),
     ]  # fmt: skip
     for i, (bw, std, res, off) in enumerate(rows):
-        out[i] = (1.0 - math.exp(-2.0 * math.pi * bw * dt_s), std, res, off)
+        ctx = SimpleNamespace(alpha=1.0 - math.exp(-2.0 * math.pi * bw * dt_s), std=std, res=res,
+                              off=off)  # fmt: skip
+        SENSOR_FIELDS.pack(ctx, out=out[i])
     return out
 
 
 @njit
 def sense(sp, state, i, true_value, noise_unit) -> float:
     """Sensor ``i``'s output for ``true_value`` with a unit-variance noise sample."""
-    u = true_value + sp[i, SP_OFF] + sp[i, SP_STD] * noise_unit
-    state[i] += sp[i, SP_ALPHA] * (u - state[i])
-    res = sp[i, SP_RES]
+    u = true_value + sp[i, SENF_OFF] + sp[i, SENF_STD] * noise_unit
+    state[i] += sp[i, SENF_ALPHA] * (u - state[i])
+    res = sp[i, SENF_RES]
     if res > 0.0:
         return math.floor(state[i] / res + 0.5) * res
     return state[i]
+
+
+@dataclass(frozen=True)
+class StickSensorParams(ParamSet):
+    """Grip force sensor (strain-gauge half bridge + amplifier) and LVDT."""
+
+    force_bandwidth_hz: float = param(200.0, "Hz", "assumed: bridge amplifier low-pass", gt=0.0)
+    force_noise_std_n: float = param(0.0, "N", "scenario: band-limited white noise", ge=0.0)
+    lvdt_bandwidth_hz: float = param(500.0, "Hz", "assumed: LVDT demodulator", gt=0.0)
+    lvdt_noise_std_rad: float = param(0.0, "rad", "scenario: band-limited white noise", ge=0.0)

@@ -118,6 +118,7 @@ import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from types import SimpleNamespace
 
 import mujoco
 import numpy as np
@@ -125,23 +126,22 @@ import numpy as np
 from twin.core.errors import DivergenceError, ParameterError
 from twin.core.jit import njit
 from twin.core.params import ParamSet, param
-from twin.engine.kernel import mj_step_pointer
+from twin.engine.mujoco_step import mj_step_pointer
+from twin.experiments.hopsan.layouts import SERVO_CONTROL
+from twin.experiments.hopsan.slots import (
+    CHANNELS,
+    N_PSCH,
+    PSC_DT,
+    PSC_INTEG0,
+    PSC_KI,
+    PSC_KP,
+    PSC_T0,
+    PSC_XOFF,
+    PSC_XREF,
+    write_servo_row,
+)
 from twin.hydraulics.circuit import (
-    D_QA,
-    D_QB,
-    D_QPUMP,
-    D_QSREL,
-    DELAY_BUFFER_LEN,
-    N_D,
-    S_PA,
-    S_PB,
-    S_PS,
-    S_VCAV_A,
-    S_VCAV_B,
-    S_X,
-    S_XD,
-    S_Y,
-    WORK_LEN,
+    VALVE_HISTORY_LEN,
     CircuitParams,
     circuit_bookkeeping,
     circuit_force,
@@ -156,6 +156,16 @@ from twin.hydraulics.params import (
     OilParams,
     ServoValveParams,
     SupplyParams,
+)
+from twin.hydraulics.slots import (
+    HS_PA,
+    HS_PB,
+    HS_PS,
+    HS_X,
+    HS_XD,
+    HS_Y,
+    N_HD,
+    N_HW,
 )
 from twin.mjcf import load_model
 
@@ -199,26 +209,7 @@ HOPSAN_STEP_COST_US = 0.18
 _RELIEF_NOMINAL_PRESSURE_PA = 7.0e6
 _HMF = "[HMF] position_servo.hmf"
 
-#: Logged channels: (name, unit, description), in the column order of the loop's log.
-CHANNELS = (
-    ("time", "s", "simulation time"),
-    ("reference", "m", "position reference (Step#out)"),
-    ("position", "m", "mass position (Position_Sensor#out)"),
-    ("velocity", "m/s", "mass velocity (Mass#P2#Velocity)"),
-    ("valve_input", "m", "spool demand before the stroke clip (4_3_Servo_Valve#in)"),
-    ("spool", "m", "spool position (4_3_Servo_Valve#xv)"),
-    ("p_a", "Pa", "chamber A pressure (4_3_Servo_Valve#PA#Pressure)"),
-    ("p_b", "Pa", "chamber B pressure (4_3_Servo_Valve#PB#Pressure)"),
-    ("p_s", "Pa", "supply pressure (4_3_Servo_Valve#PP#Pressure)"),
-    ("q_a", "m^3/s", "valve flow into chamber A (4_3_Servo_Valve#PA#Flow)"),
-    ("q_b", "m^3/s", "valve flow into chamber B (4_3_Servo_Valve#PB#Flow)"),
-    ("q_relief", "m^3/s", "supply relief flow to tank"),
-    ("q_pump", "m^3/s", "pump delivery"),
-    ("force", "N", "piston force applied to the mass (Cylinder_C#P3#Force)"),
-    ("vol_gas_a", "m^3", "volume released at the cavitation floor in chamber A"),
-    ("vol_gas_b", "m^3", "volume released at the cavitation floor in chamber B"),
-)
-_NCOL = len(CHANNELS)
+_NCOL = N_PSCH  # logged channels: CHANNELS (twin.experiments.hopsan.layouts)
 
 # Hopsan CSV column -> channel name
 _HOPSAN_COLUMNS = {
@@ -475,7 +466,7 @@ def pack_position_servo(case: PositionServoCase) -> tuple[np.ndarray, np.ndarray
     p = circuit_params(case)
     h = pack_circuit(p, case.timestep_s)
     s = initial_state(p)
-    s[S_PA] = s[S_PB] = s[S_PS] = case.initial_pressure_pa
+    s[HS_PA] = s[HS_PB] = s[HS_PS] = case.initial_pressure_pa
     return h, s
 
 
@@ -485,13 +476,13 @@ def _servo_loop(
 ):
     """``n`` steps of the position servo; logs row k (state at t_0 + k dt) every step.
 
-    ``ctl`` = (Kp [m/m], Ki [1/s], spool stroke [m], rod offset to mid-stroke [m], dt [s],
-    unused, t_0 [s], initial integral [m s]).
+    ``ctl`` is the controller row (PSC_* slots: gains, spool stroke, rod offset, dt, t_0 and
+    the initial integral).
     Returns (status, steps done): 0 ok, 1 chamber volume, 2 pressure non-finite, 3 MuJoCo.
     """
-    kp, ki, xref, xoff, dt = ctl[0], ctl[1], ctl[2], ctl[3], ctl[4]
-    t0 = ctl[6]
-    integ = ctl[7]
+    kp, ki, xref, xoff, dt = ctl[PSC_KP], ctl[PSC_KI], ctl[PSC_XREF], ctl[PSC_XOFF], ctl[PSC_DT]
+    t0 = ctl[PSC_T0]
+    integ = ctl[PSC_INTEG0]
     e_prev = ref[0] - qpos[iq]  # SignalIntegrator2 starts with its input history = first input
     for k in range(n):
         x = qpos[iq]
@@ -504,23 +495,8 @@ def _servo_loop(
         uc = min(max(u, -xref), xref)  # Hydraulic43Valve: limitValue(xvin, -x_vmax, x_vmax)
         command_push(h, s, buf, k, uc / xref)
         ctrl[ia] = circuit_force(h, s, v)
-        r = log[k]
-        r[0] = t0 + k * dt
-        r[1] = ref[k]
-        r[2] = x
-        r[3] = v
-        r[4] = u
-        r[5] = s[S_X] * xref
-        r[6] = s[S_PA]
-        r[7] = s[S_PB]
-        r[8] = s[S_PS]
-        r[9] = diag[D_QA]
-        r[10] = diag[D_QB]
-        r[11] = diag[D_QSREL]
-        r[12] = diag[D_QPUMP]
-        r[13] = ctrl[ia]  # the force applied over this step
-        r[14] = s[S_VCAV_A]
-        r[15] = s[S_VCAV_B]
+        # the force applied over this step is ctrl[ia]
+        write_servo_row(log[k], t0 + k * dt, ref[k], x, v, u, s, xref, diag, ctrl[ia])
         step(m_addr, d_addr)
         x1 = qpos[iq]
         v1 = qvel[iv]
@@ -559,10 +535,10 @@ class _Setup:
             d.qpos[self.iq] = start["position"]
             d.qvel[self.iv] = start["velocity"]
             xref = case.spool_stroke_m
-            self.s[S_PA], self.s[S_PB], self.s[S_PS] = start["p_a"], start["p_b"], start["p_s"]
-            self.s[S_X] = start["spool"] / xref
-            self.s[S_XD] = start["spool_rate"] / xref
-            self.s[S_Y] = min(max(start["valve_input"], -xref), xref) / xref
+            self.s[HS_PA], self.s[HS_PB], self.s[HS_PS] = start["p_a"], start["p_b"], start["p_s"]
+            self.s[HS_X] = start["spool"] / xref
+            self.s[HS_XD] = start["spool_rate"] / xref
+            self.s[HS_Y] = min(max(start["valve_input"], -xref), xref) / xref
         self.n = round((case.duration_s - t0) / dt)
         t = t0 + np.arange(self.n) * dt
         on = t >= case.reference_step_time_s - 1e-9 * dt
@@ -572,13 +548,10 @@ class _Setup:
             integ0 = (start["valve_input"] - case.proportional_gain_m_m * e0) / (
                 case.integral_gain_1_s
             )
-        self.ctl = np.array([
-            case.proportional_gain_m_m, case.integral_gain_1_s, case.spool_stroke_m,
-            0.5 * case.stroke_m, dt, 0.0, t0, integ0,
-        ])  # fmt: skip
-        self.buf = np.zeros(DELAY_BUFFER_LEN)
-        self.diag = np.zeros(N_D)
-        self.work = np.zeros(WORK_LEN)
+        self.ctl = SERVO_CONTROL.pack(SimpleNamespace(case=case, dt=dt, t0=t0, integ0=integ0))
+        self.buf = np.zeros(VALVE_HISTORY_LEN)
+        self.diag = np.zeros(N_HD)
+        self.work = np.zeros(N_HW)
         self.log = np.zeros((self.n, _NCOL))
         mujoco.mj_forward(m, d)
         x0 = float(d.qpos[self.iq]) - 0.5 * case.stroke_m
@@ -587,20 +560,10 @@ class _Setup:
     def run(self, n: int | None = None) -> tuple[int, int]:
         m, d = self.model, self.data
         return _servo_loop(
-            _step_fn(), m._address, d._address, d.qpos, d.qvel, d.ctrl, self.iq, self.iv,
+            mj_step_pointer(), m._address, d._address, d.qpos, d.qvel, d.ctrl, self.iq, self.iv,
             self.ia, self.h, self.s, self.buf, self.ref, self.ctl, self.n if n is None else n,
             self.log, self.diag, self.work,
         )  # fmt: skip
-
-
-_MJ_STEP = None
-
-
-def _step_fn():
-    global _MJ_STEP
-    if _MJ_STEP is None:
-        _MJ_STEP = mj_step_pointer()
-    return _MJ_STEP
 
 
 def run_position_servo(
@@ -632,7 +595,7 @@ def run_position_servo(
     setup = _Setup(case or PositionServoCase(), start)
     code, done = setup.run()
     if code != 0:
-        t = setup.ctl[6] + done * setup.case.timestep_s
+        t = setup.ctl[PSC_T0] + done * setup.case.timestep_s
         raise DivergenceError(
             f"position servo diverged at t = {t:.6g} s: code {code} "
             "(1 = chamber volume, 2 = pressure non-finite, 3 = MuJoCo state non-finite)"

@@ -1,0 +1,153 @@
+"""Scenario inputs: the clock, the rig mechanics set onto MuJoCo, the force reference, the DUT's
+position command, the open-loop valve command and the pilot's push on the stick.
+
+The components' own parameter sets live with them (``twin.hydraulics``, ``twin.controllers``,
+...); these are what an experiment gives them, section by section of a scenario file.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from twin.core.params import ParamSet, param
+
+__all__ = [
+    "DUTCommandParams",
+    "MechanicsParams",
+    "PilotForceParams",
+    "ReferenceParams",
+    "RunParams",
+    "ValveCommandParams",
+]
+
+
+@dataclass(frozen=True)
+class RunParams(ParamSet):
+    """Clock and logging of a run."""
+
+    duration_s: float = param(0.1, "s", "scenario", gt=0.0, le=1.0e5)
+    physics_dt_s: float = param(1.0e-4, "s", "[AL] 3.3: 0.1 ms base rate", gt=0.0, le=1.0e-3)
+    control_dt_s: float = param(
+        1.0e-4, "s", "[AL] 3.3: controllers at 10 kHz (Speedgoat IO133)", gt=0.0, le=1.0e-2
+    )
+    log_rate_hz: float = param(10000.0, "Hz", "scenario", gt=0.0)
+    chunk_s: float = param(
+        0.2,
+        "s",
+        "assumed: the compiled loop runs a chunk at a time, then Python logs, checks and "
+        "updates the views; the bound keeps the chunk's buffers small",
+        gt=0.0,
+        le=10.0,
+    )
+    seed: int = param(0, "", "scenario: seed of every random source", kind=int, ge=0)
+    replay_rate_hz: float = param(
+        100.0, "Hz", "assumed: MuJoCo state recorded for replays (replay.h5)", gt=0.0
+    )
+    force_error_limit_n: float = param(
+        35.0e3,
+        "N",
+        "assumed: a force error this large (near the DUTs' 40 kN stall) means the force loop "
+        "has lost control; the run stops as diverged",
+        gt=0.0,
+    )
+
+    def _check(self) -> None:
+        ratio = self.control_dt_s / self.physics_dt_s
+        if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
+            self._fail(
+                "control_dt_s",
+                f"must be a whole multiple of physics_dt_s = {self.physics_dt_s!r} s",
+            )
+        log_ratio = 1.0 / (self.log_rate_hz * self.physics_dt_s)
+        if abs(log_ratio - round(log_ratio)) > 1e-6 * log_ratio or round(log_ratio) < 1:
+            self._fail("log_rate_hz", "must divide the physics rate 1/physics_dt_s exactly")
+
+
+@dataclass(frozen=True)
+class MechanicsParams(ParamSet):
+    """Rig mechanics set from parameters onto the MJCF model at build time."""
+
+    load_cell_stiffness_n_m: float = param(
+        1.0e8, "N/m", "assumed: SPEC 2.1 order 1e8 N/m (strain-gauge load cell + clevis)", gt=0.0
+    )
+    load_cell_damping_ratio: float = param(
+        0.2,
+        "1",
+        "assumed: damping ratio of the rod ringing against the pinned load cell (0.92 kHz)",
+        ge=0.0,
+        le=2.0,
+    )
+    dut_locked: bool = param(True, "", "scenario: actuator under test locked", kind=bool)
+    gravity_on: bool = param(True, "", "scenario", kind=bool)
+
+
+@dataclass(frozen=True)
+class ReferenceParams(ParamSet):
+    """Force reference [N] as a function of time."""
+
+    type: str = param(
+        "steps", "", "scenario", kind=str, choices=("steps", "table", "sine", "dut_position")
+    )
+    times_s: tuple = param((0.0,), "s", "scenario: breakpoints", kind=tuple, ge=0.0)
+    force_n: tuple = param((0.0,), "N", "scenario: level from each breakpoint on", kind=tuple)
+    force_per_dut_position_n_m: float = param(
+        0.0,
+        "N/m",
+        "[AL] 5.2: load on the DUT proportional to its measured position (type dut_position),"
+        " opposing its extension like an aerodynamic spring; the load cylinder's reference is"
+        " this DUT-side force times the DUT-to-load lever ratio R ([AL] eq. 28)",
+        ge=0.0,
+    )
+    amplitude_n: float = param(0.0, "N", "scenario: sine amplitude")
+    offset_n: float = param(0.0, "N", "scenario: sine offset")
+    frequency_hz: float = param(1.0, "Hz", "scenario: sine frequency", gt=0.0)
+    start_s: float = param(0.0, "s", "scenario: sine start", ge=0.0)
+
+    def _check(self) -> None:
+        if len(self.times_s) != len(self.force_n):
+            self._fail("force_n", f"must have as many entries as times_s ({len(self.times_s)})")
+        if any(b <= a for a, b in zip(self.times_s, self.times_s[1:], strict=False)):
+            self._fail("times_s", "must increase strictly")
+
+
+@dataclass(frozen=True)
+class DUTCommandParams(ParamSet):
+    """Position command [m] of the actuator under test."""
+
+    type: str = param("steps", "", "scenario", kind=str, choices=("steps", "table", "sine"))
+    times_s: tuple = param((0.0,), "s", "scenario: breakpoints", kind=tuple, ge=0.0)
+    position_m: tuple = param((0.0,), "m", "scenario: level from each breakpoint on", kind=tuple)
+    amplitude_m: float = param(0.0, "m", "scenario: sine amplitude", ge=0.0, le=0.1)
+    offset_m: float = param(0.0, "m", "scenario: sine offset", ge=-0.1, le=0.1)
+    frequency_hz: float = param(1.0, "Hz", "scenario: sine frequency", gt=0.0)
+    start_s: float = param(0.0, "s", "scenario: sine start", ge=0.0)
+
+    def _check(self) -> None:
+        if len(self.times_s) != len(self.position_m):
+            self._fail("position_m", f"must have as many entries as times_s ({len(self.times_s)})")
+        if any(b <= a for a, b in zip(self.times_s, self.times_s[1:], strict=False)):
+            self._fail("times_s", "must increase strictly")
+        if any(abs(x) > 0.1 for x in self.position_m):
+            self._fail("position_m", "must stay within +-0.1 m")
+
+
+@dataclass(frozen=True)
+class PilotForceParams(ParamSet):
+    """The pilot's push at the grip [N] (a pulse, optionally repeated)."""
+
+    force_n: float = param(20.0, "N", "scenario: pulse amplitude (push forward > 0)")
+    start_s: float = param(0.2, "s", "scenario", ge=0.0)
+    duration_s: float = param(0.1, "s", "scenario: short-acting < 0.3 s, long-acting > 1 s",
+                              gt=0.0)  # fmt: skip
+    open_loop_current_a: float = param(0.0, "A", "identification: sine current amplitude")
+    open_loop_frequency_hz: float = param(0.5, "Hz", "identification: sine frequency", gt=0.0)
+
+
+@dataclass(frozen=True)
+class ValveCommandParams(ParamSet):
+    """Open-loop valve command [1] (controller.mode = 'open_loop')."""
+
+    amplitude: float = param(0.0, "1", "scenario: sine amplitude", ge=-1.5, le=1.5)
+    offset: float = param(0.0, "1", "scenario", ge=-1.5, le=1.5)
+    frequency_hz: float = param(1.0, "Hz", "scenario", gt=0.0)
+    start_s: float = param(0.0, "s", "scenario", ge=0.0)
