@@ -20,9 +20,9 @@ import time
 import mujoco
 import numpy as np
 
-from twin.config.scenario import load_scenario
-from twin.engine.run import create_simulation
+from twin.config import load_scenario
 from twin.engine.slots import N_CH
+from twin.experiments import create_experiment
 
 
 def main() -> None:
@@ -31,7 +31,7 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=2.0, help="simulated time per measurement")
     ap.add_argument("--all", action="store_true", help="every shipped scenario")
     args = ap.parse_args()
-    from twin.config.scenario import list_scenarios
+    from twin.config import list_scenarios
 
     names = sorted(list_scenarios()) if args.all else args.scenario
     for name in names:
@@ -42,7 +42,7 @@ def bench_one(name: str, seconds: float) -> None:
     sc = load_scenario(name, {"run.duration_s": seconds})
 
     # bare mj_step on the twin's model (parameters applied), force held at the initial value
-    sim = create_simulation(sc)
+    sim = create_experiment(sc)
     m, d = sim.model, sim.data
     n = sim.n_total
     mujoco.mj_step(m, d, 100)
@@ -52,7 +52,7 @@ def bench_one(name: str, seconds: float) -> None:
 
     # the compiled loop without logging (warm up first: JIT compile / cache load)
     def kernel_once(nticks: int) -> float:
-        s = create_simulation(sc)
+        s = create_experiment(sc)
         ref = s.references(np.arange(nticks) * s.dt)
         ref[:, :, 0] = 5000.0
         buf = np.zeros((2, 1 + N_CH * len(s.station_names)))
@@ -68,8 +68,8 @@ def bench_one(name: str, seconds: float) -> None:
 
     # full run with logging
     with tempfile.TemporaryDirectory() as tmp:
-        create_simulation(load_scenario(name, {"run.duration_s": 0.01})).run(tmp)
-        s = create_simulation(sc)
+        create_experiment(load_scenario(name, {"run.duration_s": 0.01})).run(tmp)
+        s = create_experiment(sc)
         t = time.perf_counter()
         summary = s.run(tmp).summary
         full = (time.perf_counter() - t) / n

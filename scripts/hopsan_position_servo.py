@@ -21,7 +21,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from twin.experiments.hopsan import position_servo as hps
+from twin.experiments import hopsan as hps
 
 RESTART_BEFORE_S = 0.999  # restart from Hopsan's last sample before this time (before the step)
 

@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from twin.analysis.design import F_HZ, bode_figure, volume_study
-from twin.config.scenario import load_scenario
+from twin.config import load_scenario
 
 
 def main() -> None:

@@ -32,8 +32,8 @@ _EXPORTS = {
     "load_results": "twin.io.results",
     "read_summary": "twin.io.results",
     "Scenario": "twin.config.scenario",
-    "list_scenarios": "twin.config.scenario",
-    "load_scenario": "twin.config.scenario",
+    "list_scenarios": "twin.config",
+    "load_scenario": "twin.config",
     "run": "twin.api",
 }
 __all__ = sorted(_EXPORTS)

@@ -6,7 +6,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from twin.config.scenario import Scenario, load_scenario
+from twin.config import Scenario, load_scenario
 from twin.core.errors import ScenarioError
 
 __all__ = ["run"]
@@ -22,10 +22,11 @@ def run(
 
     Without ``out_dir`` the results go to a new temporary directory.
     """
-    from twin.engine.run import create_simulation
+    from twin.engine.run import Run
+    from twin.experiments import create_experiment
 
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, overrides)
     if isinstance(scenario, Scenario) and overrides:
         raise ScenarioError("overrides apply to scenario names or files, not Scenario objects")
     out = Path(out_dir) if out_dir is not None else Path(tempfile.mkdtemp(prefix="twin-"))
-    return create_simulation(sc).run(out)
+    return Run(create_experiment(sc)).run(out)

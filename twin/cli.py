@@ -115,7 +115,7 @@ def format_summary(summary: dict) -> str:
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
-    from twin.config.scenario import list_scenarios, load_scenario
+    from twin.config import list_scenarios, load_scenario
 
     for name, path in list_scenarios().items():
         try:
@@ -126,23 +126,31 @@ def _cmd_list(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_show(args: argparse.Namespace) -> int:
+    from twin.config import load_scenario
+    from twin.config.show import show_scenario
+
+    sc = load_scenario(args.scenario, args.set)
+    sys.stdout.write(show_scenario(sc, args.station))
+    return 0
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
-    from twin.config.scenario import load_scenario
-    from twin.engine.run import create_simulation
+    from twin.config import load_scenario
+    from twin.experiments import create_experiment
     from twin.viz.plots import plot_run
 
     sc = load_scenario(args.scenario, args.set)
     out = Path(args.out) if args.out else Path("runs") / sc.name
-    sim = create_simulation(sc)
+    sim = create_experiment(sc)
     view = None
     if args.view:
         from twin.viz.meshcat_view import LiveView
 
         view = LiveView(sim.model, rate_hz=args.view_rate)
-        sim.view = view
         print(f"live view: {view.web_url}  (loopback only)", flush=True)
     try:
-        outcome = sim.run(out)
+        outcome = sim.run(out, view=view)
     finally:
         if view is not None:
             print(f"live view: {view.updates} updates")
@@ -189,7 +197,7 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
 
     from twin.analysis.calibration import CalibrationData
     from twin.analysis.dut_calibration import DEFAULT_SPECS, calibrate_dut, data_from_results
-    from twin.config.scenario import parse_overrides
+    from twin.config import parse_overrides
 
     src = Path(args.source)
     if src.is_dir():
@@ -226,7 +234,7 @@ def _cmd_analyze_linear(args: argparse.Namespace) -> int:
         plant_response,
         station_mechanics,
     )
-    from twin.config.scenario import list_scenarios, load_scenario
+    from twin.config import list_scenarios, load_scenario
 
     name = args.target
     if name not in list_scenarios() and not name.endswith(".toml"):
@@ -280,7 +288,7 @@ def _cmd_analyze_sweep(args: argparse.Namespace) -> int:
     from twin.analysis.design import F_HZ, bode_figure
     from twin.analysis.linear import disturbance_response, plant_response, station_mechanics
     from twin.analysis.sweep import stepped_sine
-    from twin.config.scenario import load_scenario, parse_overrides
+    from twin.config import load_scenario, parse_overrides
 
     over = parse_overrides(args.set)
     sc = load_scenario(args.scenario, over)
@@ -363,6 +371,14 @@ def build_parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="command", required=True)
     p = sub.add_parser("list", help="list the scenarios")
     p.set_defaults(func=_cmd_list)
+    p = sub.add_parser(
+        "show", help="the resolved scenario as TOML: every key with unit, origin and default"
+    )
+    p.add_argument("scenario", help="scenario name (see 'twin list') or path to a .toml file")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a value, as twin run --set (repeatable)")  # fmt: skip
+    p.add_argument("--station", help="only this station's sections (e.g. ohl)")
+    p.set_defaults(func=_cmd_show)
     p = sub.add_parser("run", help="run a scenario: results.h5, summary.json and a plot")
     p.add_argument("scenario", help="scenario name (see 'twin list') or path to a .toml file")
     p.add_argument("--out", help="results directory (default runs/<scenario>)")

@@ -9,7 +9,8 @@ from campaign_cases import BASE
 from twin.campaign import CampaignError, load_campaign, run_campaign
 from twin.campaign.spec import Distribution, scenario_keys
 from twin.cli import main
-from twin.config.scenario import load_scenario
+from twin.config import load_scenario
+from twin.core.errors import ScenarioError
 
 
 def test_base_campaign_cases(write_campaign):
@@ -243,7 +244,8 @@ def test_hash_follows_the_case_parameters(write_campaign):
 
 
 def test_every_scenario_key_is_settable():
-    # the keys a campaign accepts are the scenario's own: each loads with its current value
+    # the keys a campaign accepts are the scenario's own: each loads with its current value, or
+    # is refused on one line that names it (a key that the scenario's settings leave idle)
     sc = load_scenario("mission-roll-pitch")
     keys = scenario_keys(sc)
     for key in (
@@ -256,9 +258,16 @@ def test_every_scenario_key_is_settable():
     ):
         assert key in keys, key
     rng = np.random.default_rng(0)
+    loaded = 0
     for key in rng.choice(sorted(keys), size=25, replace=False):
         value, _ = keys[key]
-        load_scenario(
-            "mission-roll-pitch", {key: list(value) if isinstance(value, tuple) else value}
-        )
+        try:
+            load_scenario(
+                "mission-roll-pitch", {key: list(value) if isinstance(value, tuple) else value}
+            )
+            loaded += 1
+        except ScenarioError as e:
+            assert str(e).startswith(f"{key} = "), str(e)
+            assert "\n" not in str(e)
+    assert loaded >= 15
     assert keys["flight.mach"][1] == "1" and keys["flight.altitude_m"][1] == "m"

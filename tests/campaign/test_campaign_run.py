@@ -154,7 +154,9 @@ def test_table_holds_parameters_status_and_the_summary_metrics(resumed):
             assert row[m] == metric_value(summary, m)
             assert math.isfinite(row[m])
         assert (
-            summary["scenario_parameters"]["hydraulics"]["oil"]["bulk_modulus_pa"]
+            summary["scenario_parameters"]["stations"]["ema"]["hydraulics"]["oil"][
+                "bulk_modulus_pa"
+            ]
             == (case.params["hydraulics.oil.bulk_modulus_pa"])
         )
         assert row["wall_time_s"] > 0
@@ -309,12 +311,12 @@ def test_failed_cases_are_recorded_and_retried_on_request(tmp_path):
 
 
 def test_exception_in_a_case_is_recorded(tmp_path, monkeypatch):
-    import twin.engine.run
+    import twin.experiments
 
     def boom(sc):
         raise RuntimeError("kernel exploded\nsecond line")
 
-    monkeypatch.setattr(twin.engine.run, "create_simulation", boom)
+    monkeypatch.setattr(twin.experiments, "create_experiment", boom)
     f = tmp_path / "c.toml"
     f.write_text(BASE)
     camp = load_campaign(f)

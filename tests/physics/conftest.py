@@ -2,8 +2,8 @@
 
 import pytest
 
-from twin.config.scenario import load_scenario
-from twin.engine.run import Simulation
+from twin.config import load_scenario
+from twin.experiments import create_experiment
 
 
 @pytest.fixture
@@ -11,7 +11,7 @@ def run_scenario(tmp_path):
     counter = {"n": 0}
 
     def _run(name, overrides=None, prepare=None):
-        sim = Simulation(load_scenario(name, overrides or {}))
+        sim = create_experiment(load_scenario(name, overrides or {}))
         if prepare is not None:
             prepare(sim)
         counter["n"] += 1

@@ -45,11 +45,11 @@ VARIANTS = {
 
 @pytest.fixture(scope="module", params=sorted(VARIANTS))
 def moving_run(tmp_path_factory, request):
-    from twin.config.scenario import load_scenario
-    from twin.engine.run import Simulation
+    from twin.config import load_scenario
+    from twin.experiments import create_experiment
 
     over, mass_tol, power_tol = VARIANTS[request.param]
-    sim = Simulation(load_scenario("cylinder-open-loop", over))
+    sim = create_experiment(load_scenario("cylinder-open-loop", over))
     out = sim.run(tmp_path_factory.mktemp("balance"))
     assert out.summary["status"] == "completed"
     r = out.results

@@ -87,7 +87,7 @@ def test_observer_finds_the_coulomb_friction(runs):
 
 
 def test_friction_table_from_open_loop_identification(tmp_path):
-    from twin.config.scenario import load_scenario
+    from twin.config import load_scenario
     from twin.experiments.stick import identify_friction_table
 
     table = identify_friction_table(load_scenario("stick-weak-long"))
@@ -142,7 +142,7 @@ def test_friction_estimates_coulomb_right_stiction_less_so(tmp_path, comp):
     where static and Stribeck friction act, both under-estimate it, the table (a smooth
     interpolation through zero speed) much more. Measured: observer -6.5 % sliding, -26 % at
     low speed; table +0.4 % and -88 %."""
-    from twin.config.scenario import load_scenario
+    from twin.config import load_scenario
 
     sc = load_scenario("stick-weak-long")
     res = twin.run("stick-weak-long", {"loader.friction_compensation": comp,
@@ -170,7 +170,7 @@ def test_open_loop_hysteresis_is_the_gearbox_friction(tmp_path):
     passive feel, against the stick angle, is a hysteresis loop whose area is the friction's
     work per cycle, 4 T_c A (Coulomb) + pi b omega A^2 (viscous) for an amplitude A (the
     Stribeck excess adds a little at the reversals)."""
-    from twin.config.scenario import load_scenario
+    from twin.config import load_scenario
 
     sc = load_scenario("stick-weak-long")
     over = {**OPEN, "pilot.force_n": 0.0, "pilot.open_loop_current_a": 3.0,

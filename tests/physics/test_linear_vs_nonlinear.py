@@ -12,7 +12,7 @@ import pytest
 
 from twin.analysis.linear import disturbance_response, plant_response, station_mechanics
 from twin.analysis.sweep import stepped_sine
-from twin.config.scenario import load_scenario
+from twin.config import load_scenario
 
 NO_FRICTION = {
     "hydraulics.cylinder.seal_coulomb_force_n": 0.0,

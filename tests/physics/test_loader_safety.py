@@ -142,7 +142,8 @@ def test_nan_without_the_supervisor_is_reported_not_ignored(tmp_path):
         ({"events": [{"kind": "lvdt_stuck", "time_s": 0.1, "bias_n": 3.0}]},
          r"events\[0\]\.bias_n = 3\.0 N: does not apply to kind = 'lvdt_stuck'"),
         ({"events": [{"kind": "reset", "time_s": -1.0}]}, r"events\[0\]\.time_s = -1\.0 s"),
-        ({"safety.enabled": False}, r"takes \[loader_safety\]"),
+        ({"safety.enabled": False}, r"safety\.enabled = False: not used by the stick .*read by "
+         r"ema_station, sha_station, load_cylinder"),
         ({"loader_safety.stick_angle_limit_rad": 0.4},
          r"loader_safety\.stick_angle_limit_rad = 0\.4 rad"),
     ],
@@ -155,5 +156,9 @@ def test_loader_events_and_limits_are_validated(over, match):
 def test_loader_kinds_are_refused_on_air_load_scenarios():
     with pytest.raises(ScenarioError, match=r"events\[0\]\.kind = 'lvdt_stuck': a control-loader"):
         twin.load_scenario("ema-safety", {"events": [{"kind": "lvdt_stuck", "time_s": 0.1}]})
-    with pytest.raises(ScenarioError, match=r"loader_safety: .* takes \[safety\]"):
+    with pytest.raises(
+        ScenarioError,
+        match=r"loader_safety\.enabled = False: not used by the "
+        r"ema_station .*read by stick",
+    ):
         twin.load_scenario("ema-safety", {"loader_safety.enabled": False})

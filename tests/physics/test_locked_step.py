@@ -20,11 +20,11 @@ OVERSHOOT_TOL_PCT = 1.0  # change of overshoot [percentage points] when it is ha
 
 @pytest.fixture(scope="module")
 def locked(tmp_path_factory):
-    from twin.config.scenario import load_scenario
-    from twin.engine.run import Simulation
+    from twin.config import load_scenario
+    from twin.experiments import create_experiment
 
     sc = load_scenario("ema-locked-step")
-    out = Simulation(sc).run(tmp_path_factory.mktemp("locked"))
+    out = create_experiment(sc).run(tmp_path_factory.mktemp("locked"))
     return sc, out.results, out.summary
 
 
@@ -52,13 +52,13 @@ def test_halving_the_physics_step_changes_little(locked, tmp_path):
     and the change halves each time, i.e. the coupled scheme converges at first order (the
     hydraulic force is held over each MuJoCo step). Measured: t63 +0.8 %, overshoot +0.4 pt,
     max force change 123 N then 55 N for the 8 kN step."""
-    from twin.config.scenario import load_scenario
-    from twin.engine.run import Simulation
+    from twin.config import load_scenario
+    from twin.experiments import create_experiment
 
     _, res1, summ1 = locked
     runs = [(res1, summ1)]
     for i, dt in enumerate((5e-5, 2.5e-5)):
-        out = Simulation(load_scenario("ema-locked-step", {"run.physics_dt_s": dt})).run(
+        out = create_experiment(load_scenario("ema-locked-step", {"run.physics_dt_s": dt})).run(
             tmp_path / f"dt{i}"
         )
         runs.append((out.results, out.summary))
@@ -75,10 +75,10 @@ def test_halving_the_physics_step_changes_little(locked, tmp_path):
 
 
 def test_same_scenario_same_bits(locked, tmp_path):
-    from twin.config.scenario import load_scenario
-    from twin.engine.run import Simulation
+    from twin.config import load_scenario
+    from twin.experiments import create_experiment
 
     _, res1, _ = locked
-    res2 = Simulation(load_scenario("ema-locked-step")).run(tmp_path).results
+    res2 = create_experiment(load_scenario("ema-locked-step")).run(tmp_path).results
     for key, arr in res1.channels.items():
         assert np.array_equal(arr, res2.channels[key]), key

@@ -19,10 +19,7 @@ def test_option_a_load_cell_feedback_trips_the_rig_supervisor(tmp_path):
     first = s["trips"][0]
     assert first["cause"] in ("valve_monitor", "force_error", "force_limit")
     res = out.results
-    assert (
-        np.max(np.abs(res["ema.dut_load"]))
-        < s["scenario_parameters"]["safety"]["dut_force_limit_n"]
-    )
+    assert np.max(np.abs(res["ema.dut_load"])) < s["safety"]["dut_force_limit_n"]
 
 
 def test_option_a_load_cell_feedback_is_reported_unstable(tmp_path):

@@ -2,7 +2,7 @@
 
 Reference data: Hopsan's own run of its example model (HopsanCLI 2.24.0, which passes Hopsan's
 golden check to 5e-6), copied with its provenance to ``assets/peers/hopsan-position-servo/``.
-Parameters: ``position_servo.hmf`` ([HMF]), see ``twin/experiments/hopsan/position_servo.py``.
+Parameters: ``position_servo.hmf`` ([HMF]), see ``twin/experiments/hopsan/case.py``.
 
 Criteria of the issue: position RMS difference < 1 % of the 0.5 m step over the 3 s; both peaks
 (0.292 m at 0.070 s, 0.8115 m at 1.104 s) within 1 % in value and 2 ms in time.
@@ -36,7 +36,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from twin.experiments.hopsan import position_servo as hps
+from twin.experiments import hopsan as hps
 from twin.hydraulics.servo_valve import land_flows, spool_response
 from twin.hydraulics.slots import HP_K, HP_UL
 from twin.mjcf import load_model

@@ -7,7 +7,7 @@ import pytest
 
 from twin.analysis.design import loop_gain_grid, volume_study, with_total_volume
 from twin.analysis.linear import operating_point
-from twin.config.scenario import load_scenario
+from twin.config import load_scenario
 
 PL = np.array([-150e5, -100e5, -50e5, 0.0, 50e5, 100e5, 150e5])
 V = np.array([-0.2, -0.1, -0.02, 0.0, 0.02, 0.1, 0.2])

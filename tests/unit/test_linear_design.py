@@ -14,7 +14,7 @@ F_HZ = np.logspace(-1, 3.5, 6000)
 
 def _twin_plant(p=None):
     from twin.analysis.linear import feedback_response, station_mechanics
-    from twin.config.scenario import load_scenario
+    from twin.config import load_scenario
 
     sc = load_scenario("ema-locked-step")
     mech = station_mechanics(sc)
@@ -71,7 +71,7 @@ def test_flow_gain_at_null():
 @pytest.mark.parametrize("name", ["ema-locked-step", "sha-dut-step", "ema-dut-step-volumes"])
 def test_scenario_gains_are_designed_to_equal_margins(name):
     """[AL] 5.2: the gain is re-tuned so the margins are equal for each station and volume."""
-    from twin.config.scenario import load_scenario
+    from twin.config import load_scenario
 
     sc = load_scenario(name)
     design = tune_gain(F_HZ, _twin_plant(sc.hydraulics), phase_margin_deg=60.0)

@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from twin.config.scenario import load_scenario
+from twin.config import load_scenario
 from twin.core.errors import ScenarioError
 
 BASE = """

@@ -18,7 +18,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from twin.analysis.faults import FAULT_CASES
-from twin.config.scenario import list_scenarios, load_scenario, scenario_from_dict
+from twin.config import list_scenarios, load_scenario, scenario_from_dict
 from twin.core.errors import ParameterError, ScenarioError
 from twin.safety.events import KIND_NAMES as EVENT_KINDS
 
@@ -135,32 +135,31 @@ def _numeric_leaves(d: dict[str, Any]):
             yield p, v
 
 
-@pytest.mark.parametrize("name", [n for n, b in BASE.items() if b["kind"] != "mission"])
+@pytest.mark.parametrize("name", [n for n in BASE if load_scenario(n).kind != "mission"])
 def test_extreme_values_in_every_field_validate_or_run(tmp_path, name):
-    """Every numeric field of the scenario (its defaults included) set to 0, to minus its value
-    and to 1e12, one at a time: the scenario is refused with a clear error, or it builds and a
-    4 ms run ends as 'completed' or 'diverged' (the instability monitor), never with another
-    exception. (Missions are left out: JSBSim's start makes each case a second.)"""
-    from twin.config.scenario import _merge_defaults
-    from twin.engine.run import create_simulation
+    """Every numeric key the scenario sets (in its file, or as its part's or kind's default)
+    set to 0, to minus its value and to 1e12, one at a time: the scenario is refused with a
+    clear error, or it builds and a 4 ms run ends as 'completed' or 'diverged' (the
+    instability monitor), never with another exception. (Missions are left out: JSBSim's start
+    makes each case a second.)"""
+    from twin.config.keys import scenario_keys
+    from twin.experiments import create_experiment
 
-    full = _merge_defaults(copy.deepcopy(BASE[name]))
+    keys = {k: i for k, i in scenario_keys(load_scenario(name)).items()
+            if i.layer != "default" and isinstance(i.value, int | float)
+            and not isinstance(i.value, bool)}  # fmt: skip
     statuses: dict[str, int] = {}
-    for path, v in _numeric_leaves(full):
+    for key, info in keys.items():
+        v = info.value
         for value in (0.0, -abs(v) if v else -1.0, 1e12):
-            d = copy.deepcopy(full)
-            parent = d
-            for k in path[:-1]:
-                parent = parent[k]
-            parent[path[-1]] = value
-            d["run"]["duration_s"] = 4e-3
             try:
-                sc = scenario_from_dict(d)
-                out = create_simulation(sc).run(tmp_path / "run")
+                # a 4 ms run: the events of the scenario (later) are left out
+                sc = load_scenario(name, {key: value, "run.duration_s": 4e-3, "events": []})
+                out = create_experiment(sc).run(tmp_path / "run")
             except (ScenarioError, ParameterError):
                 continue
             except Exception as e:  # the point of the test
-                pytest.fail(f"{'.'.join(path)} = {value!r}: {type(e).__name__}: {e}")
+                pytest.fail(f"{key} = {value!r}: {type(e).__name__}: {e}")
             statuses[out.summary["status"]] = statuses.get(out.summary["status"], 0) + 1
             assert out.summary["status"] in ("completed", "diverged", "tripped"), out.summary
             if out.summary["status"] == "diverged":
@@ -213,13 +212,13 @@ def event_lists(draw) -> Any:
 def test_random_fault_events_give_clear_errors_or_a_clean_ending(tmp_path, events):
     """[[events]] with random kinds, fields and values: refused with a clear error, or a 3 ms
     run (events at 0-10 ms) that ends completed, tripped or diverged."""
-    from twin.engine.run import create_simulation
+    from twin.experiments import create_experiment
 
     d = copy.deepcopy(BASE["ema-safety"])
     d["events"] = events
     d["run"]["duration_s"] = 3e-3
     try:
-        out = create_simulation(scenario_from_dict(d)).run(tmp_path / "run")
+        out = create_experiment(scenario_from_dict(d)).run(tmp_path / "run")
     except (ScenarioError, ParameterError) as e:
         assert str(e) and len(str(e)) < 4000
         return

@@ -1,10 +1,10 @@
-"""The shared trip log of both supervisors (:class:`twin.io.results.TripLog`)."""
+"""The shared trip log of both supervisors (:class:`twin.io.triplog.TripLog`)."""
 
 import json
 
 import numpy as np
 
-from twin.io.results import TripLog
+from twin.io.triplog import TripLog
 
 
 def _entry(r):

@@ -113,14 +113,14 @@ def test_mp4_replay_renders_offscreen(mission_run, tmp_path):
 
 
 def test_live_view_follows_a_run(tmp_path):
-    from twin.config.scenario import load_scenario
-    from twin.engine.run import create_simulation
+    from twin.config import load_scenario
+    from twin.experiments import create_experiment
 
-    sim = create_simulation(load_scenario("ema-locked-step"))
+    sim = create_experiment(load_scenario("ema-locked-step"))
     view = LiveView(sim.model, rate_hz=50.0)
-    sim.view = view
+
     try:
-        out = sim.run(tmp_path)
+        out = sim.run(tmp_path, view=view)
     finally:
         view.close()
     assert out.summary["status"] == "completed"

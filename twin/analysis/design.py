@@ -88,7 +88,7 @@ def volume_study(scenario, volumes_m3=STUDY_VOLUMES_M3, *, run_dir: str | Path |
                  dut_step_scenario: str = "ema-dut-step") -> list[dict[str, Any]]:  # fmt: skip
     """[AL] Figure 13: per total volume, w_s, the gain re-tuned to 60 deg phase margin, margins,
     bandwidth, static loop gain and (with ``run_dir``) the DUT-step force error of the twin."""
-    import twin
+    from twin.api import run as run_scenario
 
     rows = []
     mech = station_mechanics(scenario)
@@ -110,7 +110,7 @@ def volume_study(scenario, volumes_m3=STUDY_VOLUMES_M3, *, run_dir: str | Path |
         }
         if run_dir is not None:
             extra = p.cylinder.extra_volume_a_m3
-            out = twin.run(dut_step_scenario, {
+            out = run_scenario(dut_step_scenario, {
                 "hydraulics.cylinder.extra_volume_a_m3": extra,
                 "hydraulics.cylinder.extra_volume_b_m3": extra,
                 "controller.proportional_gain_1_n": m.gain_1_n,

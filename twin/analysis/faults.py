@@ -113,12 +113,12 @@ def _run_case(
     """Run ``case`` on scenario ``base`` with its fault at ``fault_time_s`` and the supervisor
     switched by ``enabled_key``; returns the summary, the run directory, the first trip (or
     None) and the row fields both catalogues share."""
-    import twin
+    from twin.api import run as run_scenario
 
     ev = {"time_s": fault_time_s, **case.event}
     over = {**case.overrides, "events": [ev], enabled_key: supervisor}
     out = Path(out_dir) if out_dir is not None else Path(tempfile.mkdtemp(prefix="twin-fault-"))
-    s = twin.run(base, over, out).summary
+    s = run_scenario(base, over, out).summary
     trips = [e for e in s["trips"] if e["event"] == "trip"]
     first = trips[0] if trips else None
     row = {
@@ -150,18 +150,18 @@ def run_fault_case(
 ) -> dict[str, Any]:
     """Run one case; returns its row: trip cause, delay after the fault, peak DUT force after
     the fault, the DUT limit, status."""
-    import twin
+    from twin.io.results import load_results
 
     s, out, first, row = _run_case(BASE_SCENARIO, FAULT_TIME_S, "safety.enabled", case,
                                    supervisor, out_dir)  # fmt: skip
-    res = twin.load_results(out, lazy=True)
+    res = load_results(out, lazy=True)
     station = str(res.attrs["stations"]).split(",")[0]
     dut = np.asarray(res[f"{station}.dut_load"])[res.time >= FAULT_TIME_S]
     return {
         **row,
         "dut_force_at_trip_n": abs(first["dut_force_n"]) if first else float("nan"),
         "peak_dut_force_n": float(np.max(np.abs(dut))),
-        "dut_force_limit_n": s["scenario_parameters"]["safety"]["dut_force_limit_n"],
+        "dut_force_limit_n": s["safety"]["dut_force_limit_n"],
     }
 
 
@@ -235,12 +235,12 @@ def run_loader_fault_case(
 ) -> dict[str, Any]:
     """Run one loader case; returns its row: trip cause, delay after the fault, peak stick
     angle after the fault against the stops, peak motor torque from the trip on, status."""
-    import twin
     from twin.experiments.stick import STICK_STOP_RAD
+    from twin.io.results import load_results
 
     _, out, first, row = _run_case(LOADER_BASE_SCENARIO, LOADER_FAULT_TIME_S,
                                    "loader_safety.enabled", case, supervisor, out_dir)  # fmt: skip
-    res = twin.load_results(out)
+    res = load_results(out)
     t = res.time
     th = np.asarray(res["stick.theta"])
     torque = np.asarray(res["stick.servo_torque"])

@@ -19,14 +19,14 @@ DUT_STEP_CASES: tuple[tuple[str, str, dict[str, Any]], ...] = (
 
 def dut_step_table(out_dir: str | Path) -> list[dict[str, Any]]:
     """Run every DUT-step case with and without feed-forward; one row per run."""
-    import twin
+    from twin.api import run as run_scenario
 
     rows = []
     for label, name, over in DUT_STEP_CASES:
         for ff in (False, True):
             gain = int(over.get("reference.force_per_dut_position_n_m", 0))
             tag = f"{name}{'-ff' if ff else ''}-{gain}"
-            run = twin.run(name, {**over, "feedforward.enabled": ff}, Path(out_dir) / tag)
+            run = run_scenario(name, {**over, "feedforward.enabled": ff}, Path(out_dir) / tag)
             m = run.summary["metrics"]
             rows.append({
                 "case": label, "feedforward": ff, "status": run.summary["status"],

@@ -56,8 +56,8 @@ def stepped_sine(
     ``amplitude``: force amplitude [N] (command path, default 1 kN) or DUT position amplitude
     [m] (disturbance path, default 0.2 mm).
     """
-    from twin.config.scenario import load_scenario
-    from twin.engine.run import Simulation
+    from twin.config import load_scenario
+    from twin.experiments import create_experiment
 
     base = dict(overrides or {})
     resp, clo = [], []
@@ -82,7 +82,7 @@ def stepped_sine(
                 raise ValueError(f"path = {path!r}: must be 'command' or 'disturbance'")
             over["run.duration_s"] = t_settle + t_meas + 1e-3
             sc = load_scenario(scenario, over)
-            out = Simulation(sc).run(Path(tmp) / f"f{i}")
+            out = create_experiment(sc).run(Path(tmp) / f"f{i}")
             if out.summary["status"] != "completed":
                 raise RuntimeError(f"sweep at {f} Hz: {out.summary['message']}")
             res = out.results

@@ -63,9 +63,9 @@ def run_case(task: dict[str, Any]) -> dict[str, Any]:
     """Run one case (in a worker): load the scenario with the case's overrides, run it into
     the case directory, write ``case.json``. Never raises for a failing case: the record says
     how it failed."""
-    from twin.config.scenario import load_scenario
+    from twin.config import load_scenario
     from twin.core.errors import TwinError
-    from twin.engine.run import create_simulation
+    from twin.experiments import create_experiment
 
     cdir = Path(task["case_dir"])
     if cdir.exists():
@@ -75,7 +75,7 @@ def run_case(task: dict[str, Any]) -> dict[str, Any]:
     status, error = "completed", ""
     try:
         sc = load_scenario(task["scenario"], dict(task["overrides"]))
-        summary = create_simulation(sc).run(cdir).summary
+        summary = create_experiment(sc).run(cdir).summary
         if summary["status"] == "interrupted":
             # Ctrl-C reaches the workers too: no record, so the case runs again on resume
             return _record(task, "interrupted", summary.get("message", ""), 0.0)

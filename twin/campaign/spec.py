@@ -33,7 +33,6 @@ out of a parameter's range) makes that one case fail with the scenario's message
 
 from __future__ import annotations
 
-import dataclasses
 import difflib
 import hashlib
 import itertools
@@ -49,7 +48,8 @@ from typing import Any
 import numpy as np
 from scipy.special import ndtr, ndtri
 
-from twin.config.scenario import Scenario, load_scenario
+from twin.config import Scenario, load_scenario
+from twin.config.keys import scenario_keys as config_keys
 from twin.core.errors import ScenarioError
 
 __all__ = [
@@ -198,77 +198,10 @@ class Campaign:
 # ------------------------------------------------------------------ scenario keys
 
 
-def _leaves(tree: dict[str, Any], prefix: str, out: dict[str, Any]) -> None:
-    for k, v in tree.items():
-        if isinstance(v, dict):
-            _leaves(v, f"{prefix}.{k}", out)
-        else:
-            out[f"{prefix}.{k}"] = v
-
-
 def scenario_keys(sc: Scenario) -> dict[str, tuple[Any, str]]:
-    """Every dotted key a campaign can set on a scenario -> (value, SI unit).
-
-    The tree is the scenario file's (:meth:`Scenario.to_dict`); units come from the parameter
-    sets' field declarations.
-    """
-    tree = sc.to_dict()
-    for sec in ("pilot", "stick_sensors", "loader_flight"):
-        obj = getattr(sc, sec, None)
-        if dataclasses.is_dataclass(obj):
-            tree[sec] = dataclasses.asdict(obj)
-    out: dict[str, Any] = {}
-    for k, v in tree.items():
-        if isinstance(v, dict):
-            _leaves(v, k, out)
-    units = _units(sc)
-    return {k: (v, units.get(k, "")) for k, v in out.items()}
-
-
-def _units(sc: Scenario) -> dict[str, str]:
-    """Unit of each dotted key, from the parameter sets behind the scenario tree."""
-    objs: dict[str, Any] = {}
-    for name in (
-        "run",
-        "mechanics",
-        "controller",
-        "reference",
-        "valve_command",
-        "ekf",
-        "flight",
-        "manoeuvre",
-        "stick",
-        "friction",
-        "model_stick",
-        "loader",
-        "pilot",
-        "stick_sensors",
-        "loader_flight",
-        "feedforward",
-        "safety",
-        "loader_safety",
-    ):
-        objs[name] = getattr(sc, name, None)
-    for name in ("oil", "valve", "cylinder", "supply", "bypass"):
-        objs[f"hydraulics.{name}"] = getattr(sc.hydraulics, name, None)
-    objs["dut.command"] = sc.dut_command
-    objs["dut.ema"] = sc.ema
-    objs["dut.sha"] = sc.sha.controller
-    for name in ("valve", "cylinder", "supply"):
-        objs[f"dut.sha.{name}"] = getattr(sc.sha.hydraulics, name, None)
-    objs["feedforward.ema_model"] = sc.ema_model
-    objs["feedforward.sha_model"] = sc.sha_model
-    for name in ("load_cell", "pressure_a", "pressure_b", "dut_position"):
-        objs[f"sensors.{name}"] = getattr(sc.sensors, name, None)
-    for name, surf in sc.surfaces.items():
-        objs[f"surfaces.{name}"] = surf
-    units = {}
-    for prefix, obj in objs.items():
-        if dataclasses.is_dataclass(obj):
-            for f in dataclasses.fields(obj):
-                if "unit" in f.metadata:
-                    units[f"{prefix}.{f.name}"] = f.metadata["unit"]
-    return units
+    """Every dotted key a campaign can set on a scenario -> (value, SI unit): the keys of
+    ``twin run --set`` (:func:`twin.config.keys.scenario_keys`), shared and per station."""
+    return {k: (i.value, i.unit) for k, i in config_keys(sc, per_station=True).items()}
 
 
 # ------------------------------------------------------------------ parsing

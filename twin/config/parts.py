@@ -20,12 +20,12 @@ __all__ = [
     "KINDS",
     "PARTS",
     "RIGS",
+    "SHA_SIDE_GAIN_1_N",
     "Default",
     "Kind",
     "Part",
     "Rig",
     "RigStation",
-    "SHA_SIDE_GAIN_1_N",
     "station_name",
 ]
 
@@ -43,12 +43,32 @@ class Default:
 
 
 _AIR_LOAD = (
-    "mechanics", "controller", "reference", "valve_command", "hydraulics.oil", "hydraulics.valve",
-    "hydraulics.cylinder", "hydraulics.supply", "hydraulics.bypass", "ekf", "feedforward",
-    "sensors.load_cell", "sensors.pressure_a", "sensors.pressure_b", "safety",
-)  # fmt: skip
-_LOADER = ("stick", "friction", "model_stick", "loader", "loader_safety", "pilot",
-           "stick_sensors", "loader_flight")  # fmt: skip
+    "mechanics",
+    "controller",
+    "reference",
+    "valve_command",
+    "hydraulics.oil",
+    "hydraulics.valve",
+    "hydraulics.cylinder",
+    "hydraulics.supply",
+    "hydraulics.bypass",
+    "ekf",
+    "feedforward",
+    "sensors.load_cell",
+    "sensors.pressure_a",
+    "sensors.pressure_b",
+    "safety",
+)
+_LOADER = (
+    "stick",
+    "friction",
+    "model_stick",
+    "loader",
+    "loader_safety",
+    "pilot",
+    "stick_sensors",
+    "loader_flight",
+)
 
 
 @dataclass(frozen=True)
@@ -90,8 +110,16 @@ PARTS: dict[str, Part] = {
             "sha_station",
             "SHA-side air-load station of [AL]: the SHA under test on a 1:2 hinge arm",
             "sha",
-            (*_AIR_LOAD, "sensors.dut_position", "dut.command", "dut.sha", "dut.sha.valve",
-             "dut.sha.cylinder", "dut.sha.supply", "feedforward.sha_model"),  # fmt: skip
+            (
+                *_AIR_LOAD,
+                "sensors.dut_position",
+                "dut.command",
+                "dut.sha",
+                "dut.sha.valve",
+                "dut.sha.cylinder",
+                "dut.sha.supply",
+                "feedforward.sha_model",
+            ),
             {
                 "hydraulics.cylinder.piston_area_a_m2": Default(
                     0.001159, "[AL] 3.3: SHA-side load cylinder effective piston area"
@@ -184,6 +212,8 @@ class Kind:
     rig_sections: tuple[str, ...] = ("run", "events")
     not_used: dict[str, str] = field(default_factory=dict)  # station section -> why
     defaults: dict[str, dict[str, Default]] = field(default_factory=dict)  # part -> defaults
+    events: str = "air_load"  # the event kinds it takes: "air_load" or "loader"
+    settles: bool = False  # the rig settles for flight.settle_s before the run's duration
 
     def runs_on(self, station: str) -> bool:
         return station in self.rigs or station in self.parts
@@ -197,17 +227,27 @@ KINDS: dict[str, Kind] = {
     for k in (
         Kind("locked_step", "force steps on a locked (or moving) DUT", parts=_STATION_KINDS),
         Kind("open_loop", "open-loop valve commands", parts=_STATION_KINDS),
-        Kind("dut_step", "DUT position steps under a position-proportional load",
-             parts=_STATION_KINDS),  # fmt: skip
-        Kind("dut_sine", "DUT position sines under a position-proportional load",
-             parts=_STATION_KINDS),  # fmt: skip
+        Kind(
+            "dut_step",
+            "DUT position steps under a position-proportional load",
+            parts=_STATION_KINDS,
+        ),
+        Kind(
+            "dut_sine",
+            "DUT position sines under a position-proportional load",
+            parts=_STATION_KINDS,
+        ),
         Kind(
             "mission",
             "JSBSim flies the rig's surfaces; the hinge moments load the DUTs ([AL] 6.4)",
             rigs=("iron_bird",),
             rig_sections=("run", "events", "flight", "manoeuvre", "surfaces"),
-            not_used={"reference": _FLIGHT_GIVES, "dut.command": _FLIGHT_GIVES,
-                      "valve_command": _FLIGHT_GIVES},  # fmt: skip
+            settles=True,
+            not_used={
+                "reference": _FLIGHT_GIVES,
+                "dut.command": _FLIGHT_GIVES,
+                "valve_command": _FLIGHT_GIVES,
+            },
             defaults={
                 "ema_station": {
                     "mechanics.dut_locked": Default(False, "mission: the DUTs move the surfaces"),
@@ -220,6 +260,11 @@ KINDS: dict[str, Kind] = {
                 },
             },
         ),
-        Kind("stick", "the control loader following the c172p's stick ([CL])", parts=("stick",)),
+        Kind(
+            "stick",
+            "the control loader following the c172p's stick ([CL])",
+            parts=("stick",),
+            events="loader",
+        ),
     )
 }

@@ -59,6 +59,7 @@ from twin.sensors.models import (
 )
 
 __all__ = [
+    "RIG_RULES",
     "RIG_SCOPE",
     "RULES",
     "SECTIONS",
@@ -121,8 +122,10 @@ SECTIONS: dict[str, Section] = {
         Section("loader_flight", LoaderFlightParams, _S, "the light aircraft of the loader"),
         Section("flight", FlightParams, _R, "JSBSim's F-16 and the hinge-moment scaling"),
         Section("manoeuvre", ManoeuvreParams, _R, "the pilot's inputs of the mission"),
-        *(Section(f"surfaces.{s}", SurfaceParams, _R, f"hinge-moment model of the {s}")
-          for s in default_surfaces()),  # fmt: skip
+        *(
+            Section(f"surfaces.{s}", SurfaceParams, _R, f"hinge-moment model of the {s}")
+            for s in default_surfaces()
+        ),
     )
 }
 #: Sections that exist once per rig (not under ``[stations.<name>]``).
@@ -154,10 +157,17 @@ def did_you_mean(word: str, choices: list[str]) -> str:
 @dataclass(frozen=True)
 class Rule:
     """Section ``section``'s ``fields`` (all when empty) are used only when ``when(st, kind)``
-    holds for the station's resolved configuration; ``why`` says what they need."""
+    holds for the station's resolved configuration; ``why`` says what they need, ``on`` the
+    keys (``section.field``) that decide it.
+
+    A set key that its rule leaves idle is refused, unless a key of ``on`` was set in a later
+    layer than it (an override that switches the file's choice: the file's keys for the old
+    choice go idle, and ``twin show`` says so).
+    """
 
     section: str
     fields: tuple[str, ...]
+    on: tuple[str, ...]
     when: Callable[[Any, str], bool]
     why: str
 
@@ -181,81 +191,107 @@ _REGULATOR = ("pump_pressure_gain_rev_s_pa", "pump_pressure_integral_rev_s2_pa")
 _CONTAINER = ("extra_volume_resistance_pa_s_m3", "extra_volume_inertance_kg_m4")
 _SINE_REF = ("amplitude_n", "offset_n", "frequency_hz", "start_s")
 _SINE_CMD = ("amplitude_m", "offset_m", "frequency_hz", "start_s")
+_LOCKED = "the DUT is locked (mechanics.dut_locked = true)"
+_FF = "used with feedforward.enabled = true"
+_FORCE = "used in force control (controller.mode = 'force')"
 
 
-def _supply_rules(section: str, supply: Callable[[Any], Any]) -> tuple[Rule, ...]:
+def _supply(section: str, get: Callable[[Any], Any]) -> tuple[Rule, ...]:
+    on = (f"{section}.model",)
     return (
-        Rule(section, _PUMPS, lambda st, k: supply(st).model != "constant",
+        Rule(section, _PUMPS, on, lambda st, k: get(st).model != "constant",
              f"used with a pump supply ({section}.model = 'pump_accumulator' or 'fixed_pump')"),
-        Rule(section, _REGULATOR, lambda st, k: supply(st).model == "pump_accumulator",
+        Rule(section, _REGULATOR, on, lambda st, k: get(st).model == "pump_accumulator",
              f"used with {section}.model = 'pump_accumulator' (the pump's pressure regulator)"),
     )  # fmt: skip
 
 
+def _cylinder(section: str, get: Callable[[Any], Any]) -> tuple[Rule, ...]:
+    return (
+        Rule(section, _CONTAINER, (f"{section}.extra_volume_model",),
+             lambda st, k: get(st).extra_volume_model == "container",
+             f"used with {section}.extra_volume_model = 'container'"),
+        Rule(section, ("cross_port_relief_conductance_m3_s_pa",),
+             (f"{section}.cross_port_relief_pa",), lambda st, k: get(st).cross_port_relief_pa > 0,
+             f"used with a cross-port relief ({section}.cross_port_relief_pa > 0)"),
+    )  # fmt: skip
+
+
+_SAFETY_FIELDS = tuple(f.name for f in dataclasses.fields(SafetyParams) if f.name != "enabled")
+_LOADER_SAFETY_FIELDS = tuple(f.name for f in dataclasses.fields(LoaderSafetyParams)
+                              if f.name != "enabled")  # fmt: skip
+
 RULES: tuple[Rule, ...] = (
-    Rule("reference", (), lambda st, k: _force(st),
+    Rule("reference", (), ("controller.mode",), lambda st, k: _force(st),
          "used in force control (controller.mode = 'force'); open loop takes [valve_command]"),
-    Rule("reference", ("times_s", "force_n"),
+    Rule("reference", ("times_s", "force_n"), ("reference.type",),
          lambda st, k: st.reference.type in ("steps", "table"),
          "used with reference.type = 'steps' or 'table'"),
-    Rule("reference", _SINE_REF, lambda st, k: st.reference.type == "sine",
+    Rule("reference", _SINE_REF, ("reference.type",), lambda st, k: st.reference.type == "sine",
          "used with reference.type = 'sine'"),
-    Rule("reference", ("force_per_dut_position_n_m",),
+    Rule("reference", ("force_per_dut_position_n_m",), ("reference.type",),
          lambda st, k: st.reference.type == "dut_position",
          "used with reference.type = 'dut_position'"),
-    Rule("valve_command", (), lambda st, k: not _force(st),
+    Rule("valve_command", (), ("controller.mode",), lambda st, k: not _force(st),
          "used in open loop (controller.mode = 'open_loop')"),
     Rule("controller", ("proportional_gain_1_n", "feedback", "mix_corner_hz"),
-         lambda st, k: _force(st), "used in force control (controller.mode = 'force')"),
-    Rule("controller", ("mix_corner_hz",),
+         ("controller.mode",), lambda st, k: _force(st), _FORCE),
+    Rule("controller", ("mix_corner_hz",), ("controller.feedback",),
          lambda st, k: st.controller.feedback in ("mix", "mix_ekf"),
          "used with controller.feedback = 'mix' or 'mix_ekf'"),
-    Rule("ekf", (), lambda st, k: _force(st) and st.controller.feedback == "mix_ekf",
+    Rule("ekf", (), ("controller.feedback", "controller.mode"),
+         lambda st, k: _force(st) and st.controller.feedback == "mix_ekf",
          "used with controller.feedback = 'mix_ekf'"),
-    Rule("dut.command", (), lambda st, k: _moving(st),
-         "the DUT is locked (mechanics.dut_locked = true)"),
-    Rule("dut.command", ("times_s", "position_m"),
+    Rule("dut.command", (), ("mechanics.dut_locked",), lambda st, k: _moving(st), _LOCKED),
+    Rule("dut.command", ("times_s", "position_m"), ("dut.command.type",),
          lambda st, k: st.dut_command.type in ("steps", "table"),
          "used with dut.command.type = 'steps' or 'table'"),
-    Rule("dut.command", _SINE_CMD, lambda st, k: st.dut_command.type == "sine",
-         "used with dut.command.type = 'sine'"),
-    *(Rule(s, (), lambda st, k: _moving(st), "the DUT is locked (mechanics.dut_locked = true)")
+    Rule("dut.command", _SINE_CMD, ("dut.command.type",),
+         lambda st, k: st.dut_command.type == "sine", "used with dut.command.type = 'sine'"),
+    *(Rule(s, (), ("mechanics.dut_locked",), lambda st, k: _moving(st), _LOCKED)
       for s in ("dut.ema", "dut.sha", "dut.sha.valve", "dut.sha.cylinder", "dut.sha.supply",
-                "sensors.dut_position")),  # fmt: skip
+                "sensors.dut_position")),
     Rule("feedforward", ("gain", "bias", "command_delay_s", "position_feedback"),
-         lambda st, k: _ff(st), "used with feedforward.enabled = true"),
-    Rule("feedforward.ema_model", (), lambda st, k: _ff(st), "used with feedforward.enabled = true"),
-    Rule("feedforward.sha_model", (), lambda st, k: _ff(st), "used with feedforward.enabled = true"),
-    Rule("hydraulics.cylinder", _CONTAINER,
-         lambda st, k: st.hydraulics.cylinder.extra_volume_model == "container",
-         "used with hydraulics.cylinder.extra_volume_model = 'container'"),
-    Rule("hydraulics.cylinder", ("cross_port_relief_conductance_m3_s_pa",),
-         lambda st, k: st.hydraulics.cylinder.cross_port_relief_pa > 0.0,
-         "used with a cross-port relief (hydraulics.cylinder.cross_port_relief_pa > 0)"),
-    *_supply_rules("hydraulics.supply", lambda st: st.hydraulics.supply),
-    *_supply_rules("dut.sha.supply", lambda st: st.sha.hydraulics.supply),
-    Rule("dut.sha.cylinder", _CONTAINER,
-         lambda st, k: st.sha.hydraulics.cylinder.extra_volume_model == "container",
-         "used with dut.sha.cylinder.extra_volume_model = 'container'"),
-    Rule("dut.sha.cylinder", ("cross_port_relief_conductance_m3_s_pa",),
-         lambda st, k: st.sha.hydraulics.cylinder.cross_port_relief_pa > 0.0,
-         "used with a cross-port relief (dut.sha.cylinder.cross_port_relief_pa > 0)"),
-    Rule("safety", tuple(f.name for f in dataclasses.fields(SafetyParams) if f.name != "enabled"),
-         lambda st, k: st.safety.enabled, "the supervisor is off (safety.enabled = false)"),
-    Rule("safety", ("dut_position_min_m", "dut_position_max_m"), lambda st, k: _moving(st),
-         "used with a moving DUT (mechanics.dut_locked = false)"),
-    Rule("safety", ("force_error_trip_n", "force_error_time_s"), lambda st, k: _force(st),
-         "used in force control (controller.mode = 'force')"),
-    Rule("loader_safety",
-         tuple(f.name for f in dataclasses.fields(LoaderSafetyParams) if f.name != "enabled"),
+         ("feedforward.enabled",), lambda st, k: _ff(st), _FF),
+    Rule("feedforward.ema_model", (), ("feedforward.enabled",), lambda st, k: _ff(st), _FF),
+    Rule("feedforward.sha_model", (), ("feedforward.enabled",), lambda st, k: _ff(st), _FF),
+    *_cylinder("hydraulics.cylinder", lambda st: st.hydraulics.cylinder),
+    *_cylinder("dut.sha.cylinder", lambda st: st.sha.hydraulics.cylinder),
+    *_supply("hydraulics.supply", lambda st: st.hydraulics.supply),
+    *_supply("dut.sha.supply", lambda st: st.sha.hydraulics.supply),
+    Rule("safety", _SAFETY_FIELDS, ("safety.enabled",), lambda st, k: st.safety.enabled,
+         "the supervisor is off (safety.enabled = false)"),
+    Rule("safety", ("dut_position_min_m", "dut_position_max_m"), ("mechanics.dut_locked",),
+         lambda st, k: _moving(st), "used with a moving DUT (mechanics.dut_locked = false)"),
+    Rule("safety", ("force_error_trip_n", "force_error_time_s"), ("controller.mode",),
+         lambda st, k: _force(st), _FORCE),
+    Rule("loader_safety", _LOADER_SAFETY_FIELDS, ("loader_safety.enabled",),
          lambda st, k: st.loader_safety.enabled,
          "the loader's supervisor is off (loader_safety.enabled = false)"),
-    Rule("loader", ("observer_bandwidth_rad_s",),
+    Rule("loader", ("observer_bandwidth_rad_s",), ("loader.friction_compensation",),
          lambda st, k: st.loader.friction_compensation == "observer",
          "used with loader.friction_compensation = 'observer'"),
-    Rule("loader", ("kp_1_s2", "kd_1_s", "friction_compensation"),
+    Rule("loader", ("kp_1_s2", "kd_1_s"), ("loader.mode",),
          lambda st, k: st.loader.mode == "closed_loop",
          "used in closed loop (loader.mode = 'closed_loop')"),
-    Rule("pilot", ("open_loop_current_a", "open_loop_frequency_hz"),
+    Rule("pilot", ("open_loop_current_a", "open_loop_frequency_hz"), ("loader.mode",),
          lambda st, k: st.loader.mode == "open_loop", "used with loader.mode = 'open_loop'"),
+)  # fmt: skip
+
+#: Rig-wide keys used only in some settings: ``when(sets, kind)`` of the rig's parameter sets
+#: (section path -> parameter set) and the kind.
+RIG_RULES: tuple[Rule, ...] = (
+    *(Rule(f"surfaces.{s}", ("downwash_eps0_rad", "downwash_gradient"),
+           (f"surfaces.{s}.local_alpha",),
+           lambda sets, k, s=s: sets[f"surfaces.{s}"].local_alpha == "tail",
+           f"used with surfaces.{s}.local_alpha = 'tail' (the downwash of a tail)")
+      for s in default_surfaces()),
+    Rule("run", ("chunk_s",), (), lambda sets, k: k not in ("mission", "stick"),
+         "the mission and the control loader step one flight frame at a time"),
+    Rule("run", ("control_dt_s",), (), lambda sets, k: k != "stick",
+         "the control loader's controller runs at every physics step"),
+    Rule("run", ("replay_rate_hz",), (), lambda sets, k: k != "stick",
+         "the control loader records no replay"),
+    Rule("run", ("force_error_limit_n",), (), lambda sets, k: k != "stick",
+         "the control loader has no force loop"),
 )  # fmt: skip

@@ -38,6 +38,7 @@ would run). States: model speed/valve states, integral, model position, command 
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from types import SimpleNamespace
@@ -125,6 +126,7 @@ class InverseFlowFit:
         return c0 + n * (c1 + n * (c2 + n * c3))
 
 
+@functools.lru_cache(maxsize=64)  # a pure function of frozen parameters
 def fit_inverse_flow(
     p: CircuitParams, pressure_drop_pa: float = 70.0e5, points: int = 201
 ) -> InverseFlowFit:

@@ -38,6 +38,7 @@ spool opens the other way; and :math:`\partial \sqrt{\Delta}/\partial x_2` carri
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from types import SimpleNamespace
@@ -116,6 +117,7 @@ class EKFParams(ParamSet):
     )
 
 
+@functools.lru_cache(maxsize=64)  # a pure function of frozen parameters
 def fit_opening_curve(p: CircuitParams, cq: float, pressure_drop_pa: float = 70.0e5):
     """A1, A2 [m^2] of A(x) = A2 x + A1 x|x| fitted to the valve's bench flow curve
     (q = Cq A(x) sqrt(dp/rho), ports joined, ``pressure_drop_pa`` across the valve)."""

@@ -5,7 +5,7 @@ A kernel also freezes the constants it reads from other modules (the generated s
 :mod:`twin.core.layout`) and links in the code of the compiled functions it calls from other
 files, so after an edit of ``hydraulics/circuit.py`` or of a layout declaration the cached
 ``engine`` kernels would still run the old code. Here every twin function is stamped with one
-fingerprint of all the compiled layers' sources instead (core, physics, engine, experiments):
+fingerprint of all the compiled layers' sources instead (core, physics, engine, the Hopsan runner):
 any change there recompiles every twin function once, and nothing else is ever stale. Where
 the package folder is not writable (a read-only site-packages) numba's user-wide cache folder
 is used, with the same stamp.
@@ -20,25 +20,33 @@ from pathlib import Path
 import numba
 from numba.core import caching
 
-__all__ = ["code_fingerprint", "njit"]
+__all__ = ["code_fingerprint", "fingerprint_of", "njit"]
 
 _TWIN_DIR = Path(__file__).resolve().parents[1]
-#: Packages whose modules are compiled or feed compiled code (layers below analysis and the CLI).
+#: Packages whose modules are compiled or feed compiled code: the compiled functions live in
+#: the core, physics and engine layers and in the Hopsan peer's runner, and by the layering
+#: (tests/unit/test_layers.py) they can only read from their own and lower layers.
 COMPILED_PACKAGES = (
     "core", "hydraulics", "actuators", "sensors", "controllers", "safety", "engine",
-    "experiments",
+    "experiments/hopsan",
 )  # fmt: skip
+
+
+def fingerprint_of(root: Path) -> bytes:
+    """SHA-256 over the sources of :data:`COMPILED_PACKAGES` under the package folder ``root``
+    (path and content of each file)."""
+    h = hashlib.sha256()
+    for pkg in COMPILED_PACKAGES:
+        for p in sorted((root / pkg).rglob("*.py")):
+            h.update(str(p.relative_to(root)).encode())
+            h.update(p.read_bytes())
+    return h.digest()
 
 
 @functools.cache
 def code_fingerprint() -> bytes:
-    """SHA-256 over the sources of :data:`COMPILED_PACKAGES` (path and content of each file)."""
-    h = hashlib.sha256()
-    for pkg in COMPILED_PACKAGES:
-        for p in sorted((_TWIN_DIR / pkg).rglob("*.py")):
-            h.update(str(p.relative_to(_TWIN_DIR)).encode())
-            h.update(p.read_bytes())
-    return h.digest()
+    """:func:`fingerprint_of` the installed twin (computed once per process)."""
+    return fingerprint_of(_TWIN_DIR)
 
 
 def _is_twin(py_file: str) -> bool:

@@ -19,7 +19,8 @@ import numpy as np
 from twin.actuators.ema import pack_ema
 from twin.actuators.sha import pack_sha_controller
 from twin.actuators.slots import N_EMAS
-from twin.config.scenario import Scenario
+from twin.config.inputs import RunParams
+from twin.config.scenario import Scenario, StationConfig
 from twin.controllers.feedforward import FEEDFORWARD_HISTORY_LEN, fit_inverse_flow, pack_feedforward
 from twin.controllers.filters import ekf_initial_state, pack_ekf
 from twin.controllers.force import pack_force_controller
@@ -55,7 +56,6 @@ __all__ = [
     "build_station",
     "load_cell_damping_n_s_m",
     "stack_stations",
-    "station_name",
 ]
 
 _OBJ = mujoco.mjtObj
@@ -73,11 +73,6 @@ def load_cell_damping_n_s_m(mech, rod_mass_kg: float) -> float:
     return (
         2.0 * mech.load_cell_damping_ratio * math.sqrt(mech.load_cell_stiffness_n_m * rod_mass_kg)
     )
-
-
-def station_name(part: str) -> str:
-    """Channel prefix of a station part: ``ema_station`` -> ``ema``."""
-    return part.removesuffix("_station")
 
 
 @dataclass(frozen=True)
@@ -101,14 +96,19 @@ def _arm(model, data, hinge_q, trunnion, pin, hinge_site) -> float:
 
 
 def build_station(
-    sc: Scenario, model: mujoco.MjModel, data: mujoco.MjData, prefix: str = ""
+    sc: StationConfig,
+    run: RunParams,
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    prefix: str = "",
 ) -> tuple[StationLayout, dict[str, np.ndarray]]:
-    """Set the scenario's parameters onto ``model`` and pack the station's rows.
+    """Set station ``sc``'s parameters onto ``model`` (its elements named ``prefix...``) and
+    pack the station's rows for the clock ``run``.
 
     Returns the layout and a dict of one-row arrays (the fields of :class:`Packed`).
     """
     m, d = model, data
-    run, mech, cyl = sc.run, sc.mechanics, sc.hydraulics.cylinder
+    mech, cyl = sc.mechanics, sc.hydraulics.cylinder
     dt, dtc = run.physics_dt_s, run.control_dt_s
     load = prefix + ("load_" if _id(m, _OBJ.mjOBJ_JOINT, prefix + "load_rod_slide", False) >= 0
                      else "")  # fmt: skip
@@ -256,7 +256,7 @@ def build_station(
         "svs": np.zeros((1, N_VS)),
         "flt": np.zeros((1, N_FL)),
     }
-    layout = StationLayout(station_name(sc.station), dut_type, lock_eq, ratio, fit.max_error)
+    layout = StationLayout(sc.name, dut_type, lock_eq, ratio, fit.max_error)
     return layout, rows
 
 
@@ -269,12 +269,14 @@ def stack_stations(rows: list[dict[str, np.ndarray]], events: np.ndarray | None 
                   trips=np.zeros((MAX_LOG, N_TL)))  # fmt: skip
 
 
-def station_events(sc, station_names: tuple[str, ...], circuits: list) -> np.ndarray:
-    """The scenario's ``[[events]]`` packed for stations ``station_names``; ``circuits``
-    holds each station's hydraulic :class:`CircuitParams`."""
+def station_events(sc: Scenario) -> np.ndarray:
+    """The scenario's ``[[events]]`` packed for its stations (their circuits' oil and spool
+    limits, the transducers' range of their supervisors)."""
+    circuits = [s.hydraulics for s in sc.stations]
+    safety = sc.stations[0].safety
     return pack_events(
-        sc.events, station_names, sc.run.physics_dt_s,
+        sc.events, sc.station_names, sc.run.physics_dt_s,
         tuple(p.oil.density_kg_m3 for p in circuits),
-        (sc.safety.pressure_range_min_pa, sc.safety.pressure_range_max_pa),
+        (safety.pressure_range_min_pa, safety.pressure_range_max_pa),
         tuple(p.valve.spool_limit for p in circuits),
     )  # fmt: skip

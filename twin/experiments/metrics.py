@@ -6,7 +6,14 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["scenario_metrics", "step_metrics"]
+__all__ = [
+    "locked_step_metrics",
+    "mission_metrics",
+    "open_loop_metrics",
+    "step_metrics",
+    "stick_metrics",
+    "tracking_metrics",
+]
 
 
 def _crossing(t: np.ndarray, y: np.ndarray, level: float, rising: bool) -> float:
@@ -60,58 +67,58 @@ def step_metrics(
     }
 
 
-def scenario_metrics(sc: Any, res: Any) -> dict[str, Any]:
-    """Metrics of a completed run, by scenario kind."""
-    t = res.time
-    st = res.attrs.get("stations", "ema").split(",")[0]
-    out: dict[str, Any] = {}
-    if sc.kind == "locked_step":
-        from twin.hydraulics.steady import locked_steady_state_error
+def locked_step_metrics(sc: Any, res: Any, st: str) -> dict[str, Any]:
+    """Per force step of station ``st``: rise time, t63, overshoot, steady-state error (and
+    the P-loop's predicted steady-state error); the RMS force error and peak valve command."""
+    from twin.hydraulics.steady import locked_steady_state_error
 
-        y = res[f"{st}.force_meas"]
-        times = [*list(sc.reference.times_s), sc.run.duration_s]
-        levels = list(sc.reference.force_n)
-        steps = []
-        for i in range(1, len(levels)):
-            if levels[i] == levels[i - 1] or times[i] >= t[-1]:
-                continue
-            times[i + 1] = min(times[i + 1], float(t[-1]) + (t[1] - t[0]))
-            m = step_metrics(t, y, times[i], times[i + 1], levels[i])
-            m["predicted_steady_state_error_n"] = locked_steady_state_error(
-                sc.hydraulics, sc.controller.proportional_gain_1_n, levels[i]
-            )
-            steps.append(m)
-        out["steps"] = steps
-        err = res[f"{st}.force_ref"] - y
-        out["rms_force_error_n"] = float(np.sqrt(np.mean(err**2)))
-        out["peak_valve_command"] = float(np.max(np.abs(res[f"{st}.valve_cmd"])))
-    elif sc.kind in ("dut_step", "dut_sine"):
-        out.update(tracking_metrics(sc, res, st))
-    elif sc.kind == "stick":
-        out.update(stick_metrics(sc, res))
-    elif sc.kind == "mission":
-        out.update(mission_metrics(sc, res))
-    elif sc.kind == "open_loop":
-        out["rod_travel_m"] = float(np.ptp(res[f"{st}.x_rod"]))
-        out["peak_p_a_pa"] = float(np.max(res[f"{st}.p_a"]))
-        out["min_p_a_pa"] = float(np.min(res[f"{st}.p_a"]))
-    return out
+    cfg = sc.station_config(st) if len(sc.stations) > 1 else sc.stations[0]
+    t = res.time
+    y = res[f"{st}.force_meas"]
+    times = [*list(cfg.reference.times_s), sc.run.duration_s]
+    levels = list(cfg.reference.force_n)
+    steps = []
+    for i in range(1, len(levels)):
+        if levels[i] == levels[i - 1] or times[i] >= t[-1]:
+            continue
+        times[i + 1] = min(times[i + 1], float(t[-1]) + (t[1] - t[0]))
+        m = step_metrics(t, y, times[i], times[i + 1], levels[i])
+        m["predicted_steady_state_error_n"] = locked_steady_state_error(
+            cfg.hydraulics, cfg.controller.proportional_gain_1_n, levels[i]
+        )
+        steps.append(m)
+    err = res[f"{st}.force_ref"] - y
+    return {
+        "steps": steps,
+        "rms_force_error_n": float(np.sqrt(np.mean(err**2))),
+        "peak_valve_command": float(np.max(np.abs(res[f"{st}.valve_cmd"]))),
+    }
+
+
+def open_loop_metrics(res: Any, st: str) -> dict[str, Any]:
+    """Rod travel and chamber A pressure range of an open-loop run."""
+    return {
+        "rod_travel_m": float(np.ptp(res[f"{st}.x_rod"])),
+        "peak_p_a_pa": float(np.max(res[f"{st}.p_a"])),
+        "min_p_a_pa": float(np.min(res[f"{st}.p_a"])),
+    }
 
 
 DUT_STALL_N = 40.0e3  # [AL] 3.2: both DUTs' stall load slightly over 40 kN
 
 
-def tracking_metrics(sc: Any, res: Any, st: str) -> dict[str, Any]:
+def tracking_metrics(res: Any, st: str, step: bool) -> dict[str, Any]:
     """Force tracking and DUT position tracking of a moving-DUT run.
 
     Force error = reference - load-cell force, over the run after the first DUT command change
-    (or the whole run for a sine); DUT metrics from its position command and position.
+    (``step``) or the whole run (a sine); DUT metrics from its position command and position,
+    with the DUT's step response when ``step``.
     """
     t = res.time
     cmd = res[f"{st}.dut_cmd"]
     x = res[f"{st}.dut_x"]
     changes = np.flatnonzero(np.abs(np.diff(cmd)) > 0)
-    t0 = float(t[changes[0] + 1]) if (sc.kind == "dut_step" and changes.size) else float(t[0])
+    t0 = float(t[changes[0] + 1]) if (step and changes.size) else float(t[0])
     sel = t >= t0
     err = res[f"{st}.force_ref"][sel] - res[f"{st}.force_meas"][sel]
     out: dict[str, Any] = {
@@ -123,7 +130,7 @@ def tracking_metrics(sc: Any, res: Any, st: str) -> dict[str, Any]:
         "dut_peak_speed_m_s": float(np.max(np.abs(res[f"{st}.dut_v"]))),
         "valve_cmd_peak": float(np.max(np.abs(res[f"{st}.valve_cmd"]))),
     }
-    if sc.kind == "dut_step" and changes.size:
+    if step and changes.size:
         target = float(cmd[-1])
         m = step_metrics(t, x, t0, float(t[-1]) + (t[1] - t[0]), target)
         out["dut_t63_s"] = m["t63_s"]
@@ -135,12 +142,11 @@ def tracking_metrics(sc: Any, res: Any, st: str) -> dict[str, Any]:
 
 def mission_metrics(sc: Any, res: Any) -> dict[str, Any]:
     """Per station: force tracking, peak load against stall, position tracking; and the flight."""
-    from twin.experiments.mission import RIG_STATIONS
-
     t = res.time
     fly = res["flight.flight_time"] >= 0.0
     stations = {}
-    for prefix, part, surf, _ in RIG_STATIONS:
+    for cfg in sc.stations:
+        prefix, part, surf = cfg.name, cfg.part, cfg.surface
         e = (res[f"{prefix}.force_ref"] - res[f"{prefix}.force_meas"])[fly]
         pe = (res[f"{prefix}.dut_cmd"] - res[f"{prefix}.dut_x"])[fly]
         stations[prefix] = {
@@ -195,5 +201,5 @@ def stick_metrics(sc: Any, res: Any) -> dict[str, Any]:
         "friction_estimate_mean_abs_moving_n_m": float(np.mean(np.abs(fe[moving])))
         if np.any(moving)
         else 0.0,
-        "true_coulomb_n_m": sc.friction.coulomb_n_m,
+        "true_coulomb_n_m": sc.stations[0].friction.coulomb_n_m,
     }

@@ -77,7 +77,7 @@ def patched_aircraft_root(base: str = "f16") -> Path:
 
 
 @contextlib.contextmanager
-def _quiet_stdout():
+def quiet_stdout():
     import sys
 
     sys.stdout.flush()
@@ -126,7 +126,7 @@ class JSBSimAircraft:
                  base: str = "f16") -> None:  # fmt: skip
         if JSBSimAircraft._root is None:
             JSBSimAircraft._root = patched_aircraft_root(base)
-        with _quiet_stdout():  # JSBSim prints a banner on the C-level stdout
+        with quiet_stdout():  # JSBSim prints a banner on the C-level stdout
             self.fdm = fdm = jsbsim.FGFDMExec(str(JSBSimAircraft._root))
         fdm.set_debug_level(0)
         if not fdm.load_model(f"{base}_twin"):

@@ -10,9 +10,6 @@ up to its last chunk. ``summary.json`` holds the metrics and how the run ended.
 
 from __future__ import annotations
 
-import json
-import math
-import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,15 +19,9 @@ import h5py
 import numpy as np
 
 from twin.core.errors import TwinError
+from twin.io.summary import read_summary
 
-__all__ = [
-    "Results",
-    "ResultsWriter",
-    "TripLog",
-    "load_results",
-    "read_summary",
-    "write_summary",
-]
+__all__ = ["Results", "ResultsWriter", "load_results", "read_summary"]
 
 
 class ResultsWriter:
@@ -201,81 +192,3 @@ def load_results(path: str | Path, lazy: bool = False, until_s: float | None = N
         else:
             channels = {k: f[k.replace(".", "/")][:n] for k in lengths}
     return Results(time[:n], channels, units, descs, attrs)
-
-
-def _clean(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, np.generic):
-        obj = obj.item()
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return str(obj)
-    return obj
-
-
-def write_summary(path: Path, summary: dict[str, Any]) -> None:
-    """Write ``summary.json`` atomically (temporary file, then rename)."""
-    path = Path(path)
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(_clean(summary), indent=2, sort_keys=False) + "\n")
-    tmp.replace(path)
-
-
-def read_summary(path: str | Path) -> dict[str, Any]:
-    p = Path(path)
-    if p.is_dir():
-        p = p / "summary.json"
-    return json.loads(p.read_text())
-
-
-class TripLog:
-    """A run's supervisor trips and resets: entry dicts in order, streamed to ``trips.jsonl``
-    as they arrive (one JSON line each, fsynced, so a killed run keeps them) and, at the end,
-    stored with the run's status in the attributes of ``results.h5``.
-
-    The compiled loops write fixed-size log arrays; :meth:`collect` turns their new rows into
-    entries and notes once when the array was full and later rows were dropped.
-    """
-
-    def __init__(self, path: Path, station: str = "") -> None:
-        self.path = Path(path)
-        self.path.write_text("")
-        self.entries: list[dict[str, Any]] = []
-        self._read = 0
-        self._full = False
-        self._station = station
-
-    def collect(self, rows: np.ndarray, written: int, entry) -> None:
-        """Append the rows ``rows[read:written]`` (``written`` may exceed the array: the
-        loop counts what it dropped) converted by ``entry(row) -> dict``."""
-        cap = rows.shape[0]
-        new = [entry(r) for r in rows[self._read : min(written, cap)]]
-        self._read = min(written, cap)
-        if written > cap and not self._full:
-            self._full = True
-            new.append({
-                "event": "log_full", "time_s": float("nan"), "station": self._station,
-                "cause": f"trip log full: {cap} entries kept, later ones dropped",
-                "sensor": "", "value": float("nan"), "limit": float("nan"),
-            })  # fmt: skip
-        if not new:
-            return
-        self.entries.extend(new)
-        with open(self.path, "a") as f:
-            for e in new:
-                f.write(json.dumps(e) + "\n")
-            f.flush()
-            os.fsync(f.fileno())
-
-    @property
-    def trips(self) -> list[dict[str, Any]]:
-        """The trip entries (resets and notes left out)."""
-        return [e for e in self.entries if e["event"] == "trip"]
-
-    def store(self, results_path: Path, status: str) -> None:
-        """The run's status and every entry as attributes of its results file."""
-        with h5py.File(results_path, "a", libver="latest") as f:
-            f.attrs["status"] = status
-            f.attrs["trips"] = json.dumps(self.entries)

@@ -34,13 +34,15 @@ def _mark_trips(axes, summ: dict, station: str, scale: float = 1.0) -> None:
 def plot_mission(run_dir: Path) -> list[Path]:
     """Mission figures: one per station (force reference against measured force, position
     command against measured position) and one of the flight."""
-    from twin.experiments.mission import RIG_STATIONS
+    from twin.config.parts import RIGS
 
     res = load_results(run_dir)
     summ = read_summary(run_dir)
     t = res.time
     paths = []
-    for prefix, part, surf, _ in RIG_STATIONS:
+    rig = RIGS[summ.get("scenario_parameters", {}).get("station", "iron_bird")]
+    for rs in rig.stations:
+        prefix, part, surf = rs.name, rs.part, rs.surface
         fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True, constrained_layout=True)
         ax[0].plot(t, res[f"{prefix}.force_ref"] / 1e3, "k--", lw=1, label="reference")
         ax[0].plot(t, res[f"{prefix}.force_meas"] / 1e3, label="load cell")
@@ -118,22 +120,26 @@ def plot_stick(run_dir: Path) -> Path:
     return path
 
 
+#: kinds whose runs have figures of their own (the others: the air-load station figure)
+_PLOTS = {"mission": lambda d: plot_mission(d)[-1], "stick": lambda d: plot_stick(d)}
+
+
 def plot_run(run_dir: str | Path, out: str | Path | None = None) -> Path:
     """Key channels of a run: force reference and measured force, valve command and spool,
     chamber pressures, rod motion. Returns the PNG path (default ``run_dir/<scenario>.png``)."""
     run_dir = Path(run_dir)
     summ = read_summary(run_dir)
-    if summ.get("scenario_parameters", {}).get("kind") == "mission":
-        return plot_mission(run_dir)[-1]
-    if summ.get("scenario_parameters", {}).get("kind") == "stick":
-        return plot_stick(run_dir)
+    own = _PLOTS.get(summ.get("scenario_parameters", {}).get("kind", ""))
+    if own is not None:
+        return own(run_dir)
     res: Results = load_results(run_dir)
     st = res.attrs.get("stations", "ema").split(",")[0]
+    cfg = summ.get("scenario_parameters", {}).get("stations", {}).get(st, {})
     t_ms = res.time * 1e3
     moving = summ.get("scenario_parameters", {}).get("kind", "") in ("dut_step", "dut_sine")
     n = 5 if moving else 4
     fig, ax = plt.subplots(n, 1, figsize=(9, 2.5 * n), sharex=True, constrained_layout=True)
-    open_loop = summ.get("scenario_parameters", {}).get("controller", {}).get("mode") == "open_loop"
+    open_loop = cfg.get("controller", {}).get("mode") == "open_loop"
     if open_loop:
         ax[0].plot(t_ms, res[f"{st}.force_hyd"] / 1e3, label="pressure force")
     else:
@@ -176,7 +182,7 @@ def plot_run(run_dir: str | Path, out: str | Path | None = None) -> Path:
     path = Path(out) if out else run_dir / f"{summ.get('scenario', 'run')}.png"
     fig.savefig(path, dpi=110)
     plt.close(fig)
-    fb = summ.get("scenario_parameters", {}).get("controller", {}).get("feedback", "load_cell")
+    fb = cfg.get("controller", {}).get("feedback", "load_cell")
     if fb != "load_cell" and f"{st}.force_feedback" in res.channels:
         plot_feedback(res, st, run_dir / "feedback.png", fb)
     return path

@@ -115,41 +115,13 @@ included: the components agree; the phase of the hunting cycle at the step does 
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
-from pathlib import Path
-from types import SimpleNamespace
 
-import mujoco
 import numpy as np
 
-from twin.core.errors import DivergenceError, ParameterError
-from twin.core.jit import njit
+from twin.core.errors import ParameterError
 from twin.core.params import ParamSet, param
-from twin.engine.mujoco_step import mj_step_pointer
-from twin.experiments.hopsan.layouts import SERVO_CONTROL
-from twin.experiments.hopsan.slots import (
-    CHANNELS,
-    N_PSCH,
-    PSC_DT,
-    PSC_INTEG0,
-    PSC_KI,
-    PSC_KP,
-    PSC_T0,
-    PSC_XOFF,
-    PSC_XREF,
-    write_servo_row,
-)
-from twin.hydraulics.circuit import (
-    VALVE_HISTORY_LEN,
-    CircuitParams,
-    circuit_bookkeeping,
-    circuit_force,
-    circuit_step,
-    command_push,
-    initial_state,
-    pack_circuit,
-)
+from twin.hydraulics.circuit import CircuitParams, initial_state, pack_circuit
 from twin.hydraulics.params import (
     BypassValveParams,
     CylinderParams,
@@ -157,76 +129,25 @@ from twin.hydraulics.params import (
     ServoValveParams,
     SupplyParams,
 )
-from twin.hydraulics.slots import (
-    HS_PA,
-    HS_PB,
-    HS_PS,
-    HS_X,
-    HS_XD,
-    HS_Y,
-    N_HD,
-    N_HW,
-)
-from twin.mjcf import load_model
+from twin.hydraulics.slots import HS_PA, HS_PB, HS_PS
 
 __all__ = [
-    "CHANNELS",
-    "HOPSAN_CSV",
-    "HOPSAN_STEP_COST_US",
     "PART",
     "PositionServoCase",
     "circuit_params",
-    "compare_with_hopsan",
     "hopsan_relief_flow",
-    "hopsan_state_at",
-    "limit_cycle",
-    "load_hopsan_run",
     "pack_position_servo",
-    "peak",
     "relief_fit",
-    "run_position_servo",
-    "step_cost_us",
     "valve_params",
 ]
 
 #: MJCF part of the load (mass, spring, stops, piston force actuator).
 PART = "hopsan_position_servo"
 
-#: Hopsan's own run (HopsanCLI 2.24.0), copied with its provenance.
-HOPSAN_CSV: Path = (
-    Path(__file__).resolve().parents[3]
-    / "assets"
-    / "peers"
-    / "hopsan-position-servo"
-    / "hopsan_2.24_key_signals.csv"
-)
-
-#: Hopsan's cost per step on this case, with logging (HopsanCLI 2.24, this machine kind; issue).
-HOPSAN_STEP_COST_US = 0.18
-
 #: Hopsan's relief valve nominal pressure, fixed inside the component ([HSRC]
 #: HydraulicPressureReliefValve).
 _RELIEF_NOMINAL_PRESSURE_PA = 7.0e6
 _HMF = "[HMF] position_servo.hmf"
-
-_NCOL = N_PSCH  # logged channels: CHANNELS (twin.experiments.hopsan.layouts)
-
-# Hopsan CSV column -> channel name
-_HOPSAN_COLUMNS = {
-    "Time": "time",
-    "Step#out#Value": "reference",
-    "Position_Sensor#out#Value": "position",
-    "Mass#P2#Velocity": "velocity",
-    "4_3_Servo_Valve#in#Value": "valve_input",
-    "4_3_Servo_Valve#xv#Value": "spool",
-    "Pressure_Relief_Valve#xv#Value": "relief_opening",
-    "4_3_Servo_Valve#PA#Pressure": "p_a",
-    "4_3_Servo_Valve#PB#Pressure": "p_b",
-    "4_3_Servo_Valve#PP#Pressure": "p_s",
-    "4_3_Servo_Valve#PA#Flow": "q_a",
-    "4_3_Servo_Valve#PB#Flow": "q_b",
-    "Cylinder_C#P3#Force": "force",
-}
 
 
 @dataclass(frozen=True)
@@ -468,249 +389,3 @@ def pack_position_servo(case: PositionServoCase) -> tuple[np.ndarray, np.ndarray
     s = initial_state(p)
     s[HS_PA] = s[HS_PB] = s[HS_PS] = case.initial_pressure_pa
     return h, s
-
-
-@njit
-def _servo_loop(
-    step, m_addr, d_addr, qpos, qvel, ctrl, iq, iv, ia, h, s, buf, ref, ctl, n, log, diag, work
-):
-    """``n`` steps of the position servo; logs row k (state at t_0 + k dt) every step.
-
-    ``ctl`` is the controller row (PSC_* slots: gains, spool stroke, rod offset, dt, t_0 and
-    the initial integral).
-    Returns (status, steps done): 0 ok, 1 chamber volume, 2 pressure non-finite, 3 MuJoCo.
-    """
-    kp, ki, xref, xoff, dt = ctl[PSC_KP], ctl[PSC_KI], ctl[PSC_XREF], ctl[PSC_XOFF], ctl[PSC_DT]
-    t0 = ctl[PSC_T0]
-    integ = ctl[PSC_INTEG0]
-    e_prev = ref[0] - qpos[iq]  # SignalIntegrator2 starts with its input history = first input
-    for k in range(n):
-        x = qpos[iq]
-        v = qvel[iv]
-        e = ref[k] - x
-        if k > 0:
-            integ += 0.5 * dt * (e + e_prev)  # SignalIntegrator2: bilinear (trapezoidal)
-        e_prev = e
-        u = kp * e + ki * integ
-        uc = min(max(u, -xref), xref)  # Hydraulic43Valve: limitValue(xvin, -x_vmax, x_vmax)
-        command_push(h, s, buf, k, uc / xref)
-        ctrl[ia] = circuit_force(h, s, v)
-        # the force applied over this step is ctrl[ia]
-        write_servo_row(log[k], t0 + k * dt, ref[k], x, v, u, s, xref, diag, ctrl[ia])
-        step(m_addr, d_addr)
-        x1 = qpos[iq]
-        v1 = qvel[iv]
-        if not (math.isfinite(x1) and math.isfinite(v1)):
-            return 3, k + 1
-        code = circuit_step(h, s, buf, k, x1 - xoff, v1, diag, work)
-        if code != 0:
-            return code, k + 1
-    return 0, n
-
-
-_START_KEYS = ("time", "position", "velocity", "p_a", "p_b", "p_s", "spool", "spool_rate",
-               "valve_input")  # fmt: skip
-
-
-class _Setup:
-    """Model, data and packed arrays of one run, from rest or from a given state."""
-
-    def __init__(self, case: PositionServoCase, start: dict[str, float] | None = None) -> None:
-        self.case = case
-        m = self.model = load_model(PART)
-        m.opt.timestep = case.timestep_s  # the scene's 1e-4 s is [HMF]'s; studies may refine it
-        d = self.data = mujoco.MjData(m)
-        j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "mass_slide")
-        self.iq = int(m.jnt_qposadr[j])
-        self.iv = int(m.jnt_dofadr[j])
-        self.ia = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "piston_force")
-        self.h, self.s = pack_position_servo(case)
-        dt = case.timestep_s
-        t0, integ0 = 0.0, 0.0
-        if start is not None:
-            missing = [k for k in _START_KEYS if k not in start]
-            if missing:
-                raise ParameterError(f"start state: missing {missing} (needs {_START_KEYS})")
-            t0 = float(start["time"])
-            d.qpos[self.iq] = start["position"]
-            d.qvel[self.iv] = start["velocity"]
-            xref = case.spool_stroke_m
-            self.s[HS_PA], self.s[HS_PB], self.s[HS_PS] = start["p_a"], start["p_b"], start["p_s"]
-            self.s[HS_X] = start["spool"] / xref
-            self.s[HS_XD] = start["spool_rate"] / xref
-            self.s[HS_Y] = min(max(start["valve_input"], -xref), xref) / xref
-        self.n = round((case.duration_s - t0) / dt)
-        t = t0 + np.arange(self.n) * dt
-        on = t >= case.reference_step_time_s - 1e-9 * dt
-        self.ref = case.reference_initial_m + case.reference_step_m * on
-        if start is not None and case.integral_gain_1_s > 0.0:
-            e0 = self.ref[0] - start["position"]
-            integ0 = (start["valve_input"] - case.proportional_gain_m_m * e0) / (
-                case.integral_gain_1_s
-            )
-        self.ctl = SERVO_CONTROL.pack(SimpleNamespace(case=case, dt=dt, t0=t0, integ0=integ0))
-        self.buf = np.zeros(VALVE_HISTORY_LEN)
-        self.diag = np.zeros(N_HD)
-        self.work = np.zeros(N_HW)
-        self.log = np.zeros((self.n, _NCOL))
-        mujoco.mj_forward(m, d)
-        x0 = float(d.qpos[self.iq]) - 0.5 * case.stroke_m
-        circuit_bookkeeping(self.h, self.s, x0, float(d.qvel[self.iv]), self.diag, self.work)
-
-    def run(self, n: int | None = None) -> tuple[int, int]:
-        m, d = self.model, self.data
-        return _servo_loop(
-            mj_step_pointer(), m._address, d._address, d.qpos, d.qvel, d.ctrl, self.iq, self.iv,
-            self.ia, self.h, self.s, self.buf, self.ref, self.ctl, self.n if n is None else n,
-            self.log, self.diag, self.work,
-        )  # fmt: skip
-
-
-def run_position_servo(
-    case: PositionServoCase | None = None, start: dict[str, float] | None = None
-) -> dict[str, np.ndarray]:
-    """Run the case and return every logged channel (:data:`CHANNELS`) as arrays.
-
-    Parameters
-    ----------
-    case : PositionServoCase, optional
-        Parameters (default: [HMF]'s).
-    start : dict, optional
-        Start from this state instead of rest at t = 0: keys ``time`` [s], ``position`` [m],
-        ``velocity`` [m/s], ``p_a``, ``p_b``, ``p_s`` [Pa], ``spool`` [m], ``spool_rate`` [m/s]
-        and ``valve_input`` [m] (gives the integrator state), e.g. from
-        :func:`hopsan_state_at`. No void is assumed in the chambers.
-
-    Returns
-    -------
-    dict of ndarray
-        Row k is the state at t_0 + k dt, up to ``duration_s`` (excluded); ``spool`` and
-        ``valve_input`` in metres of spool, pressures absolute in Pa.
-
-    Raises
-    ------
-    DivergenceError
-        If the circuit or MuJoCo state becomes non-finite or a chamber volume non-positive.
-    """
-    setup = _Setup(case or PositionServoCase(), start)
-    code, done = setup.run()
-    if code != 0:
-        t = setup.ctl[PSC_T0] + done * setup.case.timestep_s
-        raise DivergenceError(
-            f"position servo diverged at t = {t:.6g} s: code {code} "
-            "(1 = chamber volume, 2 = pressure non-finite, 3 = MuJoCo state non-finite)"
-        )
-    return {name: setup.log[:, i].copy() for i, (name, _, _) in enumerate(CHANNELS)}
-
-
-def step_cost_us(case: PositionServoCase | None = None, repeats: int = 3) -> float:
-    """Wall-clock cost of one step of the compiled loop, logging every step included [us]
-    (best of ``repeats`` full runs, after a warm-up that loads or compiles the kernel; the
-    Python set-up of a run, MJCF compile included, is not counted)."""
-    case = case or PositionServoCase()
-    _Setup(case).run(10)
-    best = math.inf
-    for _ in range(repeats):
-        setup = _Setup(case)
-        t0 = time.perf_counter()
-        setup.run()
-        best = min(best, (time.perf_counter() - t0) / setup.n)
-    return best * 1e6
-
-
-def hopsan_state_at(hopsan: dict[str, np.ndarray], t_s: float) -> dict[str, float]:
-    """Hopsan's logged state at its last sample at or before ``t_s``, as a ``start`` for
-    :func:`run_position_servo` (spool rate by a central difference of the logged spool)."""
-    i = int(np.searchsorted(hopsan["time"], t_s, side="right")) - 1
-    if not 0 < i < len(hopsan["time"]) - 1:
-        raise ParameterError(f"t_s = {t_s!r} s: outside Hopsan's logged interior")
-    th, xv = hopsan["time"], hopsan["spool"]
-    out = {k: float(hopsan[k][i]) for k in _START_KEYS if k != "spool_rate"}
-    out["spool_rate"] = float((xv[i + 1] - xv[i - 1]) / (th[i + 1] - th[i - 1]))
-    return out
-
-
-def load_hopsan_run(path: str | Path | None = None) -> dict[str, np.ndarray]:
-    """Hopsan's run as arrays named like :data:`CHANNELS` (plus ``relief_opening``, Hopsan's
-    relief-valve equivalent flow coefficient [m^3/(s Pa^0.5)])."""
-    path = Path(path) if path is not None else HOPSAN_CSV
-    with path.open() as f:
-        header = f.readline().strip().split(",")
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    return {_HOPSAN_COLUMNS.get(col, col): data[:, i] for i, col in enumerate(header)}
-
-
-def peak(t: np.ndarray, x: np.ndarray, t0: float, t1: float) -> tuple[float, float]:
-    """Largest value of ``x`` on ``[t0, t1)`` and its time, refined by a parabola through the
-    largest sample and its neighbours (Hopsan logs every ~1.5 ms)."""
-    idx = np.flatnonzero((t >= t0) & (t < t1))
-    i = int(idx[np.argmax(x[idx])])
-    if 0 < i < len(x) - 1:
-        ta, tb, tc = t[i - 1], t[i], t[i + 1]
-        xa, xb, xc = x[i - 1], x[i], x[i + 1]
-        c2 = ((xa - xb) / (ta - tb) - (xc - xb) / (tc - tb)) / (ta - tc)
-        c1 = (xa - xb) / (ta - tb) - c2 * (ta + tb)
-        if c2 < 0.0:
-            tp = -c1 / (2.0 * c2)
-            if ta <= tp <= tc:
-                xp = xb + c1 * (tp - tb) + c2 * (tp * tp - tb * tb)
-                return float(xp), float(tp)
-    return float(x[i]), float(t[i])
-
-
-def limit_cycle(t: np.ndarray, x: np.ndarray, t0: float, t1: float) -> tuple[float, float, float]:
-    """Frequency [Hz] (from upward crossings of the mean), amplitude (half peak-to-peak) and
-    mean of an oscillation ``x`` on ``[t0, t1)``."""
-    m = (t >= t0) & (t < t1)
-    tt, xx = t[m], x[m] - x[m].mean()
-    i = np.flatnonzero((xx[:-1] < 0.0) & (xx[1:] >= 0.0))
-    if len(i) < 2:
-        raise ParameterError(f"no oscillation between {t0!r} s and {t1!r} s")
-    tz = tt[i] - xx[i] * (tt[i + 1] - tt[i]) / (xx[i + 1] - xx[i])
-    return (
-        float((len(tz) - 1) / (tz[-1] - tz[0])),
-        float(0.5 * (xx.max() - xx.min())),
-        float(x[m].mean()),
-    )
-
-
-def compare_with_hopsan(
-    twin: dict[str, np.ndarray],
-    hopsan: dict[str, np.ndarray],
-    case: PositionServoCase | None = None,
-) -> dict:
-    """Position metrics of a twin run against Hopsan's, on Hopsan's sample times.
-
-    Returns a dict: ``rms_position_m`` (RMS of the difference over Hopsan's samples within the
-    twin run's time span), ``rms_pct_of_step`` (of ``reference_step_m``), ``max_abs_position_m``,
-    ``t_from_s``, ``t_to_s``, and for each peak the twin run covers (``peak1`` before the step
-    time, ``peak2`` after) the twin's and Hopsan's value [m] and time [s] with the value error in
-    % and the time error in s.
-    """
-    case = case or PositionServoCase()
-    th, xh = hopsan["time"], hopsan["position"]
-    tt, xt = twin["time"], twin["position"]
-    keep = (th >= tt[0] - 1e-12) & (th <= tt[-1] + 1e-12)
-    diff = np.interp(th[keep], tt, xt) - xh[keep]
-    out: dict = {
-        "rms_position_m": float(np.sqrt(np.mean(diff**2))),
-        "max_abs_position_m": float(np.abs(diff).max()),
-        "t_from_s": float(th[keep][0]),
-        "t_to_s": float(th[keep][-1]),
-    }
-    out["rms_pct_of_step"] = 100.0 * out["rms_position_m"] / abs(case.reference_step_m)
-    t_step = case.reference_step_time_s
-    for name, (a, b) in (("peak1", (0.0, t_step)), ("peak2", (t_step, np.inf))):
-        if tt[0] > a + 1e-12:
-            continue
-        vh, tph = peak(th, xh, a, b)
-        vt, tpt = peak(tt, xt, a, b)
-        out[name] = {
-            "hopsan_m": vh,
-            "hopsan_s": tph,
-            "twin_m": vt,
-            "twin_s": tpt,
-            "value_error_pct": 100.0 * (vt - vh) / vh,
-            "time_error_s": tpt - tph,
-        }
-    return out

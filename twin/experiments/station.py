@@ -1,0 +1,376 @@
+"""Air-load station experiments: force steps, open-loop valve commands, DUT steps and sines on
+one station (``kind = "locked_step" | "open_loop" | "dut_step" | "dut_sine"``).
+
+The station's parameters are set onto its MJCF model and packed for the compiled loop
+(:func:`twin.engine.build.build_station`); each chunk the references are evaluated at the
+chunk's times, the sensors' noise drawn from the run's seeded generator, and
+:func:`twin.engine.kernel.run_ticks` steps the station. The base class :class:`AirLoadExperiment`
+also carries the five stations of the mission (:mod:`twin.experiments.mission`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from twin.config.scenario import Scenario
+from twin.engine.build import build_station, stack_stations, station_events
+from twin.engine.experiment import ChunkResult, Experiment
+from twin.engine.kernel import run_ticks
+from twin.engine.mujoco_step import mj_step_pointer
+from twin.engine.slots import (
+    CH_FORCE_MEAS,
+    CH_FORCE_REF,
+    CH_SAFETY_CAUSE,
+    CH_VALVE_CMD,
+    ID_DUT_QPOS,
+    ID_ROD_DOF,
+    ID_ROD_QPOS,
+    N_CH,
+    N_RF,
+    RF_DUT_CMD,
+    RF_FORCE,
+    RF_NOISE,
+    STATION_CHANNELS,
+)
+from twin.experiments import metrics
+from twin.hydraulics.slots import HS_PA, HS_PB, HS_PS
+from twin.mjcf import load_model
+from twin.safety.event_kinds import SENSOR_NAMES
+from twin.safety.slots import (
+    EVC_NLOG,
+    LOG_TRIP,
+    TL_CAUSE,
+    TL_DUT_FORCE,
+    TL_KIND,
+    TL_LIMIT,
+    TL_SENSOR,
+    TL_STATION,
+    TL_TICK,
+    TL_VALUE,
+)
+from twin.safety.supervisor import CAUSES
+from twin.sensors.slots import M_FLC, N_SEN
+
+__all__ = [
+    "AirLoadExperiment",
+    "DUTSineExperiment",
+    "DUTStepExperiment",
+    "LockedStepExperiment",
+    "OpenLoopExperiment",
+    "dut_command_signal",
+    "reference_signal",
+]
+
+
+def _profile(kind, times, levels, amplitude, offset, freq, start, t):
+    if kind == "steps":
+        idx = np.searchsorted(np.asarray(times), t, side="right") - 1
+        lv = np.asarray(levels)
+        return np.where(idx >= 0, lv[np.clip(idx, 0, None)], 0.0)
+    if kind == "table":
+        return np.interp(t, times, levels)
+    on = t >= start
+    return offset + on * amplitude * np.sin(2 * np.pi * freq * (t - start))
+
+
+def dut_command_signal(st: Any, t: np.ndarray) -> np.ndarray:
+    """Station ``st``'s DUT position command [m] at times ``t`` [s]."""
+    c = st.dut_command
+    return _profile(c.type, c.times_s, c.position_m, c.amplitude_m, c.offset_m, c.frequency_hz,
+                    c.start_s, t)  # fmt: skip
+
+
+def reference_signal(st: Any, t: np.ndarray) -> np.ndarray:
+    """Station ``st``'s reference at times ``t`` [s]: force [N], or valve command [1] in open
+    loop."""
+    if st.controller.mode == "open_loop":
+        vc = st.valve_command
+        on = t >= vc.start_s
+        return vc.offset + on * vc.amplitude * np.sin(
+            2 * np.pi * vc.frequency_hz * (t - vc.start_s)
+        )
+    r = st.reference
+    if r.type == "dut_position":
+        return np.zeros_like(t)  # computed in the loop from the measured DUT position
+    return _profile(r.type, r.times_s, r.force_n, r.amplitude_n, r.offset_n, r.frequency_hz,
+                    r.start_s, t)  # fmt: skip
+
+
+class AirLoadExperiment(Experiment):
+    """Air-load stations in one MuJoCo model, stepped by :func:`~twin.engine.kernel.run_ticks`.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario of an air-load kind.
+    """
+
+    part: str  # the MJCF model of the stations
+
+    def __init__(self, scenario: Scenario) -> None:
+        self.scenario = sc = scenario
+        run = sc.run
+        self.dt = run.physics_dt_s
+        self.ctrl_every = round(run.control_dt_s / run.physics_dt_s)
+        self.log_every = round(1.0 / (run.log_rate_hz * run.physics_dt_s))
+        self.k = 0
+        self.rng = np.random.default_rng(run.seed)
+        m = self.model = load_model(self.model_part())
+        m.opt.timestep = self.dt
+        # gravity acts on the whole model: a rig-wide setting (twin.config.registry.RIG_FIELDS)
+        if not sc.stations[0].mechanics.gravity_on:
+            m.opt.gravity[:] = 0.0
+        self.data = mujoco.MjData(m)
+        self.layouts, rows = [], []
+        for st in sc.stations:
+            lay, r = build_station(st, run, m, self.data, prefix=self.prefix(st.name))
+            self.layouts.append(lay)
+            rows.append(r)
+        self.station_names = sc.station_names
+        self.pk = stack_stations(rows, station_events(sc))
+        self.replay_model = self.model_part()
+        rate = min(run.replay_rate_hz, run.log_rate_hz)
+        self.replay_every = max(1, round(run.log_rate_hz / rate))
+        self.force_error_limit_n = run.force_error_limit_n
+        # reported against in the summary (not a trip level: that is safety.dut_force_trip_n)
+        self.dut_force_limit_n = np.array([st.safety.dut_force_limit_n for st in sc.stations])
+        self.n_total = self.total_steps()
+        self._history: list[np.ndarray] = []
+        self._which = 0
+        self._bad = -1
+
+    # -- what the subclasses change --------------------------------------------------------
+    def model_part(self) -> str:
+        return self.scenario.station
+
+    def prefix(self, station: str) -> str:
+        """Prefix of the station's elements in the model (none in a station's own model)."""
+        return ""
+
+    def total_steps(self) -> int:
+        return round(self.scenario.run.duration_s / self.dt)
+
+    def references(self, t: np.ndarray) -> np.ndarray:
+        """Inputs of the compiled loop at times ``t``: (n, stations, N_RF)."""
+        ref = np.zeros((len(t), len(self.station_names), N_RF))
+        for i, st in enumerate(self.scenario.stations):
+            ref[:, i, RF_FORCE] = reference_signal(st, t)
+            ref[:, i, RF_DUT_CMD] = dut_command_signal(st, t)
+        # sensor noise: one seeded stream, drawn chunk after chunk (same seed, same bits)
+        ref[:, :, RF_NOISE : RF_NOISE + N_SEN] = self.rng.standard_normal(
+            (len(t), len(self.station_names), N_SEN)
+        )
+        return ref
+
+    def extra_columns(self) -> list[tuple[str, str, str, str]]:
+        return []
+
+    def preview(self) -> dict[str, np.ndarray]:
+        """The deterministic inputs of the whole run (force reference and DUT command of each
+        station at every step), for checks that a setting reaches the run."""
+        t = np.arange(self.n_total) * self.dt
+        out = {}
+        for st in self.scenario.stations:
+            out[f"{st.name}.reference"] = reference_signal(st, t)
+            out[f"{st.name}.dut_command"] = dut_command_signal(st, t)
+        return out
+
+    # -- Experiment ------------------------------------------------------------------------
+    def chunk_steps(self) -> int:
+        # a chunk longer than the run is one chunk of the run's length (no larger buffers)
+        return max(1, min(round(self.scenario.run.chunk_s / self.dt), self.n_total))
+
+    def columns(self) -> list[tuple[str, str, str, str]]:
+        cols = [("", "time", "s", "simulation time")]
+        for st in self.station_names:
+            cols += [(st, n, u, desc) for n, u, desc in STATION_CHANNELS]
+        return cols + self.extra_columns()
+
+    def advance(self, ref: np.ndarray, n: int, log_buf: np.ndarray, qlog: np.ndarray | None = None,
+                log_every: int | None = None):  # fmt: skip
+        """Run ``n`` physics steps of the compiled loop from step :attr:`k` with inputs ``ref``
+        (n, stations, N_RF); returns (code, steps done, rows logged, failing station) and
+        leaves :attr:`k` where it was."""
+        m, d = self.model, self.data
+        qlog = np.zeros((0, m.nq)) if qlog is None else qlog
+        code, done, rows, bad, which = run_ticks(
+            mj_step_pointer(), m._address, d._address, d.qpos, d.qvel, d.ctrl, self.pk, ref,
+            self.k, n, self.log_every if log_every is None else log_every, log_buf, self.dt,
+            self.ctrl_every, qlog,
+        )  # fmt: skip
+        self._which, self._bad = which, bad
+        return code, done, rows, bad
+
+    def prepare(self, log_buf: np.ndarray) -> None:
+        self.advance(np.zeros((1, len(self.station_names), N_RF)), 0, log_buf)
+
+    def advance_chunk(self, n: int, log_buf: np.ndarray, qlog: np.ndarray) -> ChunkResult:
+        t = (self.k + np.arange(n)) * self.dt
+        code, done, rows, _ = self.advance(self.references(t), n, log_buf, qlog)
+        return ChunkResult(code, done, rows)
+
+    def divergence(self, result: ChunkResult, t: float) -> str:
+        code, station = result.code, self._bad
+        st = self.station_names[station]
+        which = "SHA (actuator under test)" if self._which == 1 else "load"
+        s = (self.pk.dhs if self._which == 1 else self.pk.hs)[station]
+        ids = self.pk.ids
+        if code == 1:
+            q = ids[station, ID_DUT_QPOS] if self._which == 1 else ids[station, ID_ROD_QPOS]
+            x = self.data.qpos[q]
+            return (
+                f"diverged at t = {t:.6g} s: station {st!r} {which} cylinder chamber volume not "
+                f"positive, rod displacement {x:.6g} m beyond the end stops"
+            )
+        if code == 2:
+            named = (("p_a", s[HS_PA]), ("p_b", s[HS_PB]), ("p_s", s[HS_PS]))
+            bad = [f"{n} = {v!r} Pa" for n, v in named if not np.isfinite(v)]
+            return (
+                f"diverged at t = {t:.6g} s: station {st!r} {which} pressure non-finite "
+                f"({', '.join(bad) if bad else 'in the implicit step'})"
+            )
+        v = self.data.qvel[ids[station, ID_ROD_DOF]]
+        return f"diverged at t = {t:.6g} s: station {st!r} MuJoCo state non-finite (v_rod = {v!r})"
+
+    def check(self, rows: np.ndarray, t: float) -> str:
+        """Instability monitor: the force error beyond ``run.force_error_limit_n`` means the
+        force loop has lost control. Returns a diagnostic (when it crossed the limit, the
+        oscillation's frequency and growth over the last 50 ms) or ''."""
+        sc = self.scenario
+        if rows.shape[0] == 0:
+            return ""
+        history = self._history
+        history.append(rows.copy())
+        if len(history) > 2:
+            history.pop(0)
+        limit = self.force_error_limit_n
+        for i, (st, cfg) in enumerate(zip(self.station_names, sc.stations, strict=True)):
+            if cfg.controller.mode != "force":
+                continue
+            ulim = cfg.controller.command_limit
+            c0 = 1 + i * N_CH
+            if np.any(rows[:, c0 + CH_SAFETY_CAUSE] != 0.0):
+                continue  # tripped: the supervisor has taken the load off; no loop to judge
+            # cheap test on this chunk's rows first
+            u_now = rows[:, c0 + CH_VALVE_CMD]
+            e_now = rows[:, c0 + CH_FORCE_REF] - rows[:, c0 + CH_FORCE_MEAS]
+            if np.max(np.abs(e_now)) <= limit and np.max(np.abs(u_now)) < 0.999 * ulim:
+                continue
+            block = np.concatenate(history)
+            tt = block[:, 0]
+            e = block[:, c0 + CH_FORCE_REF] - block[:, c0 + CH_FORCE_MEAS]
+            u = block[:, c0 + CH_VALVE_CMD]
+            # lost control: error beyond the limit, or a limit cycle with the valve command
+            # saturating alternately (>= 3 periods)
+            over = np.flatnonzero(np.abs(e) > limit)
+            sat = np.flatnonzero(np.abs(u) >= 0.999 * ulim)
+            flips = (
+                sat[1:][np.sign(u[sat[1:]]) != np.sign(u[sat[:-1]])] if sat.size > 1 else sat[:0]
+            )
+            if over.size:
+                k = over[0]
+                why = (f"force error {abs(e[k]) / 1e3:.3g} kN beyond the run.force_error_limit_n "
+                       f"of {limit / 1e3:.3g} kN")  # fmt: skip
+            elif flips.size >= 6:
+                k = flips[5]
+                why = "valve command saturating in alternate directions (limit cycle)"
+            else:
+                continue
+            t_cross = float(tt[k])
+            win = (tt > t_cross - 0.05) & (tt <= t_cross)
+            tw, ew = tt[win], e[win] - np.mean(e[win])
+            zc = np.flatnonzero(np.diff(np.sign(ew)) != 0)
+            freq = (len(zc) - 1) / 2.0 / (tw[zc[-1]] - tw[zc[0]]) if len(zc) > 2 else float("nan")
+            third = max(1, len(ew) // 3)
+            a0 = float(np.max(np.abs(ew[:third])))
+            a1 = float(np.max(np.abs(ew[-third:])))
+            return (
+                f"diverged at t = {t_cross:.6g} s: station {st!r} force loop unstable, {why}; "
+                f"oscillation at {freq:.0f} Hz, amplitude {a0 / 1e3:.3g} kN -> {a1 / 1e3:.3g} kN "
+                "over the last 50 ms"
+            )
+        return ""
+
+    def trip_rows(self) -> tuple[np.ndarray, int]:
+        return self.pk.trips, int(self.pk.evs[EVC_NLOG])
+
+    def trip_entry(self, r: np.ndarray) -> dict[str, Any]:
+        trip = r[TL_KIND] == LOG_TRIP
+        sensor = int(r[TL_SENSOR])
+        return {
+            "event": "trip" if trip else "reset",
+            "time_s": float(r[TL_TICK] * self.dt),
+            "station": self.station_names[int(r[TL_STATION])],
+            "cause": CAUSES[int(r[TL_CAUSE])] if trip else "reset",
+            "sensor": SENSOR_NAMES[sensor] if sensor >= 0 else "",
+            "dut_force_n": float(r[TL_DUT_FORCE]),
+            "value": float(r[TL_VALUE]),
+            "limit": float(r[TL_LIMIT]),
+        }
+
+    def trip_message(self, trips: list[dict[str, Any]]) -> str:
+        first = trips[0]
+        return (
+            f"rig supervisor tripped {len(trips)} time(s); first at t = "
+            f"{first['time_s']:.6g} s: station {first['station']!r}, {first['cause']}"
+            + (f" ({first['sensor']})" if first["sensor"] else "")
+            + f", DUT force {first['dut_force_n'] / 1e3:.3g} kN"
+        )
+
+    def live_loads(self) -> dict[str, float]:
+        return {st: float(self.pk.meas[i, M_FLC] / self.layouts[i].force_ratio)
+                for i, st in enumerate(self.station_names)}  # fmt: skip
+
+    def summary_extras(self, res: Any) -> dict[str, Any]:
+        """Peak force on each actuator under test over the logged run, against its limit."""
+        peaks, limits = {}, {}
+        for i, st in enumerate(self.station_names):
+            f = np.asarray(res[f"{st}.dut_load"])
+            peaks[st] = float(np.max(np.abs(f))) if f.size else 0.0
+            limits[st] = float(self.dut_force_limit_n[i])
+        lim = min(limits.values())
+        out = {
+            "peak_dut_force_n": peaks,
+            "dut_force_limit_n": lim,
+            "limit_exceeded": any(peaks[st] >= limits[st] for st in peaks),
+        }
+        if len(set(limits.values())) > 1:
+            out["dut_force_limit_per_station_n"] = limits
+        return {"safety": out}
+
+    def run(self, out_dir: Any, view: Any = None):
+        """Run this experiment with the engine (:class:`twin.engine.run.Run`)."""
+        from twin.engine.run import Run
+
+        return Run(self, view=view).run(out_dir)
+
+
+class LockedStepExperiment(AirLoadExperiment):
+    """Force steps ([AL] Fig. 12a): rise time, t63, overshoot, steady-state error per step."""
+
+    def metrics(self, res: Any) -> dict[str, Any]:
+        return metrics.locked_step_metrics(self.scenario, res, self.station_names[0])
+
+
+class OpenLoopExperiment(AirLoadExperiment):
+    """Open-loop valve commands: rod travel and chamber pressures."""
+
+    def metrics(self, res: Any) -> dict[str, Any]:
+        return metrics.open_loop_metrics(res, self.station_names[0])
+
+
+class DUTStepExperiment(AirLoadExperiment):
+    """DUT position steps under a position-proportional load ([AL] Figs 12b, 14)."""
+
+    def metrics(self, res: Any) -> dict[str, Any]:
+        return metrics.tracking_metrics(res, self.station_names[0], step=True)
+
+
+class DUTSineExperiment(AirLoadExperiment):
+    """DUT position sines under a position-proportional load ([AL] Figs 26, 28)."""
+
+    def metrics(self, res: Any) -> dict[str, Any]:
+        return metrics.tracking_metrics(res, self.station_names[0], step=False)
