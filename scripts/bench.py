@@ -68,7 +68,7 @@ def bench_one(name: str, seconds: float) -> None:
 
     # full run with logging
     with tempfile.TemporaryDirectory() as tmp:
-        create_experiment(load_scenario(name, {"run.duration_s": 0.01})).run(tmp)
+        create_experiment(load_scenario(name, {"run.duration_s": 0.01, "events": []})).run(tmp)
         s = create_experiment(sc)
         t = time.perf_counter()
         summary = s.run(tmp).summary

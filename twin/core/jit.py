@@ -5,7 +5,7 @@ A kernel also freezes the constants it reads from other modules (the generated s
 :mod:`twin.core.layout`) and links in the code of the compiled functions it calls from other
 files, so after an edit of ``hydraulics/circuit.py`` or of a layout declaration the cached
 ``engine`` kernels would still run the old code. Here every twin function is stamped with one
-fingerprint of all the compiled layers' sources instead (core, physics, engine, the Hopsan runner):
+fingerprint of all compiled sources instead (the modules with ``@njit`` functions and the slots):
 any change there recompiles every twin function once, and nothing else is ever stale. Where
 the package folder is not writable (a read-only site-packages) numba's user-wide cache folder
 is used, with the same stamp.
@@ -20,26 +20,31 @@ from pathlib import Path
 import numba
 from numba.core import caching
 
-__all__ = ["code_fingerprint", "fingerprint_of", "njit"]
+__all__ = ["code_fingerprint", "compiled_sources", "fingerprint_of", "njit"]
 
 _TWIN_DIR = Path(__file__).resolve().parents[1]
-#: Packages whose modules are compiled or feed compiled code: the compiled functions live in
-#: the core, physics and engine layers and in the Hopsan peer's runner, and by the layering
-#: (tests/unit/test_layers.py) they can only read from their own and lower layers.
-COMPILED_PACKAGES = (
-    "core", "hydraulics", "actuators", "sensors", "controllers", "safety", "engine",
-    "experiments/hopsan",
-)  # fmt: skip
+
+
+def compiled_sources(root: Path) -> list[Path]:
+    """The modules compiled code is made of: those that define ``@njit`` functions and the
+    generated ``slots.py`` modules they read their constants from (tests/unit/test_jit_cache.py
+    checks that compiled functions read no other module's names)."""
+    out = []
+    for p in sorted(root.rglob("*.py")):
+        if "__pycache__" in p.parts:
+            continue
+        if p.name == "slots.py" or "@njit" in p.read_text():
+            out.append(p)
+    return out
 
 
 def fingerprint_of(root: Path) -> bytes:
-    """SHA-256 over the sources of :data:`COMPILED_PACKAGES` under the package folder ``root``
-    (path and content of each file)."""
+    """SHA-256 over :func:`compiled_sources` under the package folder ``root`` (path and
+    content of each file)."""
     h = hashlib.sha256()
-    for pkg in COMPILED_PACKAGES:
-        for p in sorted((root / pkg).rglob("*.py")):
-            h.update(str(p.relative_to(root)).encode())
-            h.update(p.read_bytes())
+    for p in compiled_sources(root):
+        h.update(str(p.relative_to(root)).encode())
+        h.update(p.read_bytes())
     return h.digest()
 
 
