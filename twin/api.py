@@ -16,11 +16,14 @@ def run(
     scenario: str | Path | Scenario,
     overrides: dict[str, Any] | list[str] | None = None,
     out_dir: str | Path | None = None,
+    *,
+    overwrite: bool = False,
 ):
     """Run a scenario (name, path or :class:`Scenario`) and return its
     :class:`~twin.engine.run.RunOutcome` (``.summary``, ``.results``, ``.out_dir``).
 
-    Without ``out_dir`` the results go to a new temporary directory.
+    Without ``out_dir`` the results go to a new temporary directory; a directory that holds
+    a run is replaced only with ``overwrite``.
     """
     from twin.engine.run import Run
     from twin.experiments import create_experiment
@@ -29,4 +32,4 @@ def run(
     if isinstance(scenario, Scenario) and overrides:
         raise ScenarioError("overrides apply to scenario names or files, not Scenario objects")
     out = Path(out_dir) if out_dir is not None else Path(tempfile.mkdtemp(prefix="twin-"))
-    return Run(create_experiment(sc)).run(out)
+    return Run(create_experiment(sc)).run(out, overwrite=overwrite)

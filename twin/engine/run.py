@@ -9,8 +9,11 @@ writes ``summary.json`` whatever the ending.
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import platform
 import time as _time
+import traceback
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -19,8 +22,11 @@ import h5py
 import mujoco
 import numpy as np
 
+from twin.core.errors import TwinError
+from twin.core.signals import deferred_signals, interrupt_on_signals
 from twin.engine.experiment import Experiment
-from twin.io.results import ResultsWriter, load_results
+from twin.io.results import ResultsWriter, ensure_space, load_results
+from twin.io.rundir import RunDirectory, disk_full, write_json_in_place
 from twin.io.summary import write_summary
 from twin.io.triplog import TripLog
 
@@ -46,6 +52,7 @@ class _Replay:
 
     def __init__(self, path: Path, model: mujoco.MjModel, part: str, stations: str) -> None:
         self.nq = model.nq
+        self.path = path
         f = self.f = h5py.File(path, "w", libver="latest")
         f.create_dataset("time", shape=(0,), maxshape=(None,), chunks=(256,), dtype="f8")
         f.create_dataset("qpos", shape=(0, self.nq), maxshape=(None, self.nq),
@@ -68,6 +75,7 @@ class _Replay:
         if len(times) == 0:
             return
         f = self.f
+        ensure_space(self.path, (len(times) * (self.nq + 1) + 256 * (self.nq + 1)) * 8)
         n = f["time"].shape[0]
         f["time"].resize((n + len(times),))
         f["time"][n:] = times
@@ -76,8 +84,13 @@ class _Replay:
         f.flush()
 
     def close(self) -> None:
-        self.append(np.zeros(0), np.zeros((0, self.nq)), flush=True)
-        self.f.close()
+        try:
+            self.append(np.zeros(0), np.zeros((0, self.nq)), flush=True)
+        finally:
+            try:
+                self.f.close()
+            except RuntimeError as e:  # HDF5's report of a failed write at close
+                raise OSError(errno.EIO, str(e).splitlines()[0], str(self.path)) from None
 
 
 class Run:
@@ -110,16 +123,27 @@ class Run:
         rows, n = self.exp.trip_rows()
         self.trip_log.collect(rows, n, self.exp.trip_entry)
 
-    def run(self, out_dir: str | Path) -> RunOutcome:
-        """Run to the end (or until it diverges or is interrupted).
+    def run(self, out_dir: str | Path, *, overwrite: bool = False) -> RunOutcome:
+        """Run to the end (or until it diverges, fails, or is interrupted by SIGINT/SIGTERM).
 
-        Writes ``results.h5`` while running and ``summary.json`` at the end, whatever the
-        ending. Raises nothing for a divergence: the summary says how it ended.
+        The run directory is locked for the run (:class:`~twin.io.rundir.RunDirectory`): a
+        second run into it is refused, a run it already holds is replaced only with
+        ``overwrite``. ``summary.json`` says "running" from the start and how the run ended at
+        the end, whatever the ending; ``results.h5`` holds the rows flushed so far. Raises
+        nothing for a divergence, a full disk or an interruption: the summary says how it ended.
         """
         exp = self.exp
-        sc = exp.scenario
         out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
+        sc = exp.scenario
+        about = {"description": sc.description, "kind": sc.kind, "duration_s": sc.run.duration_s,
+                 "scenario_parameters": sc.to_dict()}  # fmt: skip
+        with RunDirectory(out, overwrite=overwrite, scenario=sc.name, about=about) as rundir:
+            self._rundir = rundir
+            return self._run_locked(out)
+
+    def _run_locked(self, out: Path) -> RunOutcome:
+        exp = self.exp
+        sc = exp.scenario
         chunk = exp.chunk_steps()
         cols = exp.columns()
         max_rows = chunk // exp.log_every + 2
@@ -136,24 +160,30 @@ class Run:
         }
         status, message = "completed", ""
         self.trip_log = TripLog(out / "trips.jsonl", station=exp.trip_station)
-        exp.prepare(log_buf)  # load (or compile) the compiled loop before the clock starts
         t_reached = exp.k * exp.dt
         replay = None
-        qlog = np.zeros((0, exp.model.nq))
-        if exp.replay_model:
-            replay = _Replay(out / "replay.h5", exp.model, exp.replay_model,
-                             ",".join(exp.station_names))  # fmt: skip
-            qlog = np.zeros((max_rows, exp.model.nq))
-        replay_every = exp.replay_every  # logged rows per frame
-        with ResultsWriter(out / "results.h5", cols, attrs) as w:
-            wall0 = _time.perf_counter()  # the clock of the real-time factor: stepping + logging
-            try:
+        writer = None
+        files = ["results.h5", "summary.json", "trips.jsonl"]
+        wall0 = _time.perf_counter()
+        try:
+            with interrupt_on_signals():
+                exp.prepare(log_buf)  # load (or compile) the compiled loop before the clock
+                qlog = np.zeros((0, exp.model.nq))
+                writer = ResultsWriter(out / "results.h5", cols, attrs)
+                if exp.replay_model:
+                    replay = _Replay(out / "replay.h5", exp.model, exp.replay_model,
+                                     ",".join(exp.station_names))  # fmt: skip
+                    files.append("replay.h5")
+                    qlog = np.zeros((max_rows, exp.model.nq))
+                replay_every = exp.replay_every  # logged rows per frame
+                # the clock of the real-time factor: stepping + logging
+                wall0 = _time.perf_counter()
                 while exp.k < exp.n_total:
                     n = min(chunk, exp.n_total - exp.k)
                     r = exp.advance_chunk(n, log_buf, qlog)
                     rows = log_buf[: r.rows]
                     exp.after_chunk(rows)
-                    w.append(rows)
+                    writer.append(rows)
                     exp.k += r.done
                     t_reached = exp.k * exp.dt
                     if replay is not None:
@@ -175,15 +205,53 @@ class Run:
                     if lost:
                         status, message = "diverged", lost
                         break
-            except KeyboardInterrupt:
-                status = "interrupted"
-                message = f"interrupted by the user at t = {t_reached:.6g} s"
+        except KeyboardInterrupt as e:
+            how = getattr(e, "signal_name", "SIGINT")
+            status = "interrupted"
+            message = f"interrupted by {how} at t = {t_reached:.6g} s"
+        except OSError as e:
+            status, message = "failed", self._write_failure(e, out, t_reached)
+        except (ArithmeticError, ValueError) as e:
+            # extreme parameters that the validation lets through and the Python side of an
+            # experiment cannot take (an overflow, a division by zero): the run stops there
+            status = "failed"
+            message = (f"failed at t = {t_reached:.6g} s: {type(e).__name__} in the "
+                       f"experiment: {e}")  # fmt: skip
+        except Exception as e:  # an internal error: the directory says so, with the traceback
+            status = "failed"
+            message = f"failed at t = {t_reached:.6g} s: internal error {type(e).__name__}: {e}"
+            try:
+                (out / "traceback.txt").write_text(traceback.format_exc())
+                files.append("traceback.txt")
+                message += f" (traceback in {out / 'traceback.txt'})"
+            except OSError:
+                pass
+        with deferred_signals():  # the last files are written whatever else arrives
+            return self._finish(out, status, message, t_reached, wall0, writer, replay, files)
+
+    def _write_failure(self, e: OSError, out: Path, t: float) -> str:
+        what = Path(getattr(e, "filename", "") or "results.h5").name
+        if disk_full(e, out):
+            return f"failed: no space left on device (writing {what} at t = {t:.6g} s)"
+        return f"failed: cannot write {what} at t = {t:.6g} s: {e.strerror or e}"
+
+    def _finish(self, out: Path, status: str, message: str, t_reached: float, wall0: float,
+                writer: Any, replay: Any, files: list[str]) -> RunOutcome:  # fmt: skip
+        exp = self.exp
+        sc = exp.scenario
+        self._rundir.release_reserve()  # room for the closes and the summary on a full disk
+        for w in (writer, replay):
+            if w is None:
+                continue
+            try:
+                w.close()
+            except OSError as e:
+                if status not in ("failed",):
+                    status, message = "failed", self._write_failure(e, out, t_reached)
         self._collect_trips()
         tripped = self.trip_log.trips
         if status == "completed" and tripped:
             status, message = "tripped", exp.trip_message(tripped)
-        if replay is not None:
-            replay.close()
         wall = _time.perf_counter() - wall0
         summary: dict[str, Any] = {
             "scenario": sc.name,
@@ -203,17 +271,43 @@ class Run:
                 "python": platform.python_version(),
             },
             "scenario_parameters": sc.to_dict(),
+            "files": files,
         }
-        summary.update(exp.summary_extras(load_results(out, lazy=True)))
-        self.trip_log.store(out / "results.h5", status)  # the results file is self-contained
-        write_summary(out / "summary.json", summary)
-        if status in ("completed", "tripped"):
+        readable = (out / "results.h5").exists()
+        if readable:
+            try:
+                summary.update(exp.summary_extras(load_results(out, lazy=True)))
+                self.trip_log.store(out / "results.h5", status)  # the file is self-contained
+            except (OSError, TwinError) as e:
+                summary["results_error"] = str(e).splitlines()[0]
+                readable = False
+        self._write_summary(out, summary)
+        if status in ("completed", "tripped") and readable:
             # a tripped run is judged on what came before its first trip
             until = tripped[0]["time_s"] if tripped else None
             if until is not None:
                 summary["metrics_until_s"] = until
-            res = load_results(out, lazy=True, until_s=until)
-            if len(res.time) >= 2:
-                summary["metrics"] = exp.metrics(res)
-            write_summary(out / "summary.json", summary)
+            try:
+                res = load_results(out, lazy=True, until_s=until)
+                if len(res.time) >= 2:
+                    summary["metrics"] = exp.metrics(res)
+            except (ArithmeticError, ValueError, RuntimeError, IndexError, TwinError) as e:
+                # an extreme run whose metrics cannot be computed says so; it is not an error
+                summary["metrics"] = {}
+                summary["metrics_error"] = f"{type(e).__name__}: {str(e).splitlines()[0]}"
+            self._write_summary(out, summary)
         return RunOutcome(out, summary)
+
+    def _write_summary(self, out: Path, summary: dict[str, Any]) -> None:
+        try:
+            write_summary(out / "summary.json", summary)
+        except OSError as e:
+            # a full disk: the caller still gets the whole summary; the directory gets its
+            # essentials in the room the "running" summary reserved
+            summary["summary_error"] = f"summary.json not written in full: {e.strerror or e}"
+            with contextlib.suppress(OSError):
+                (out / "summary.json.tmp").unlink()
+            short = {k: summary.get(k) for k in ("scenario", "kind", "status", "message",
+                                                  "sim_time_s", "duration_s", "files")}  # fmt: skip
+            short["summary_error"] = summary["summary_error"]
+            write_json_in_place(out / "summary.json", short)

@@ -341,11 +341,12 @@ class AirLoadExperiment(Experiment):
             out["dut_force_limit_per_station_n"] = limits
         return {"safety": out}
 
-    def run(self, out_dir: Any, view: Any = None):
-        """Run this experiment with the engine (:class:`twin.engine.run.Run`)."""
+    def run(self, out_dir: Any, view: Any = None, overwrite: bool = False):
+        """Run this experiment with the engine (:class:`twin.engine.run.Run`) into
+        ``out_dir`` (``overwrite``: replace a run it holds)."""
         from twin.engine.run import Run
 
-        return Run(self, view=view).run(out_dir)
+        return Run(self, view=view).run(out_dir, overwrite=overwrite)
 
 
 class LockedStepExperiment(AirLoadExperiment):

@@ -251,11 +251,12 @@ class StickExperiment(Experiment):
     def metrics(self, res: Any) -> dict[str, Any]:
         return metrics.stick_metrics(self.scenario, res)
 
-    def run(self, out_dir: Any, view: Any = None):
-        """Run this experiment with the engine (:class:`twin.engine.run.Run`)."""
+    def run(self, out_dir: Any, view: Any = None, overwrite: bool = False):
+        """Run this experiment with the engine (:class:`twin.engine.run.Run`) into
+        ``out_dir`` (``overwrite``: replace a run it holds)."""
         from twin.engine.run import Run
 
-        return Run(self, view=view).run(out_dir)
+        return Run(self, view=view).run(out_dir, overwrite=overwrite)
 
 
 def identify_friction_table(sc: Scenario) -> np.ndarray:

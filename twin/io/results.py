@@ -10,6 +10,8 @@ up to its last chunk. ``summary.json`` holds the metrics and how the run ended.
 
 from __future__ import annotations
 
+import errno
+import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,9 +21,32 @@ import h5py
 import numpy as np
 
 from twin.core.errors import TwinError
+from twin.io.h5open import open_h5, superblock_flags
+from twin.io.rundir import repair_if_killed
 from twin.io.summary import read_summary
 
-__all__ = ["Results", "ResultsWriter", "load_results", "read_summary"]
+__all__ = ["Results", "ResultsWriter", "ensure_space", "load_results", "read_summary"]
+
+#: Free space kept beyond a write, for the file's metadata at its close [bytes] (assumed: HDF5
+#: metadata of a few hundred datasets is well below 1 MiB).
+SPACE_MARGIN = 1 << 20
+
+
+def ensure_space(path: Path, nbytes: int) -> None:
+    """Raise ``OSError(ENOSPC)`` unless the file system of ``path`` has ``nbytes`` plus
+    :data:`SPACE_MARGIN` free (for the writing user)."""
+    try:
+        st = os.statvfs(Path(path).parent)
+    except OSError:
+        return
+    free = st.f_bavail * st.f_frsize
+    if free < nbytes + SPACE_MARGIN:
+        raise OSError(
+            errno.ENOSPC,
+            f"No space left on device ({free / 2**20:.2f} MiB free, "
+            f"{(nbytes + SPACE_MARGIN) / 2**20:.2f} MiB needed for the next chunk)",
+            str(path),
+        )
 
 
 class ResultsWriter:
@@ -64,6 +89,7 @@ class ResultsWriter:
             self._f.attrs[k] = v
         self._f.swmr_mode = True
         self.rows = 0  # rows on disk
+        self.failed: OSError | None = None  # the write error that stopped the writer
         self._buf = np.zeros((len(self._dsets), chunk_rows))
         self._nbuf = 0
 
@@ -81,10 +107,23 @@ class ResultsWriter:
                 self.flush()
 
     def flush(self) -> None:
-        """Write the buffered rows and flush the file (readable after a crash up to here)."""
+        """Write the buffered rows and flush the file (readable after a crash up to here).
+
+        A write error (a full disk) is raised once; the writer then writes nothing more, so
+        that the rows flushed before it stay readable."""
         n = self._nbuf
-        if n == 0:
+        if n == 0 or self.failed is not None:
             return
+        try:
+            self._write(n)
+        except OSError as e:
+            self.failed = e
+            raise
+
+    def _write(self, n: int) -> None:
+        # HDF5 does not survive a full disk (a failed chunk write leaves the file unclosable and
+        # the process crashes at exit): a write that would not fit is refused before it starts
+        ensure_space(self.path, len(self._dsets) * 8 * self._buf.shape[1])
         a, b = self.rows, self.rows + n
         mspace = h5py.h5s.create_simple((n,))
         for j, ds in enumerate(self._dsets):
@@ -98,9 +137,19 @@ class ResultsWriter:
         self._f.flush()
 
     def close(self) -> None:
-        if self._f.id.valid:
+        """Flush what is buffered and close; after a write error, close without writing (an
+        error of the close itself is dropped: the file holds what was flushed before)."""
+        if not self._f.id.valid:
+            return
+        try:
             self.flush()
-            self._f.close()
+        finally:
+            try:
+                self._f.close()
+            except (OSError, RuntimeError):
+                # HDF5 reports a failed write at close as RuntimeError
+                if self.failed is None:
+                    raise
 
     def __enter__(self) -> ResultsWriter:
         return self
@@ -149,8 +198,12 @@ class _LazyChannels(Mapping):
         if key not in self._cache:
             if key not in self._keys:
                 raise KeyError(key)
-            with h5py.File(self._path, "r", libver="latest", swmr=True) as f:
-                self._cache[key] = f[key.replace(".", "/")][: self._n]
+            try:
+                with open_h5(self._path) as f:
+                    self._cache[key] = f[key.replace(".", "/")][: self._n]
+            except OSError as e:
+                raise TwinError(f"{self._path}: channel {key!r} cannot be read: "
+                                f"{str(e).splitlines()[0]}") from None  # fmt: skip
         return self._cache[key]
 
     def __iter__(self):
@@ -162,33 +215,43 @@ class _LazyChannels(Mapping):
 
 def load_results(path: str | Path, lazy: bool = False, until_s: float | None = None) -> Results:
     """Read ``results.h5`` (or a run directory containing it); ``lazy`` reads each channel only
-    when it is first used; ``until_s`` keeps the rows before that time."""
+    when it is first used; ``until_s`` keeps the rows before that time. A run still writing, or
+    killed, is read up to its last flushed chunk; a truncated or corrupt file is a one-line
+    :class:`TwinError`, never a wait."""
     p = Path(path)
     if p.is_dir():
         p = p / "results.h5"
     if not p.exists():
         raise TwinError(f"no results file at {p}")
+    if superblock_flags(p) > 0:
+        repair_if_killed(p.parent)  # a killed run's file opens in every tool from here on
     lengths: dict[str, int] = {}
     units: dict[str, str] = {}
     descs: dict[str, str] = {}
-    with h5py.File(p, "r", libver="latest", swmr=True) as f:
-        time = f["time"][()]
-        attrs = {k: (v.item() if hasattr(v, "item") else v) for k, v in f.attrs.items()}
+    with open_h5(p) as f:
+        if not isinstance(f.get("time"), h5py.Dataset):
+            raise TwinError(f"{p}: not a results file of the twin (no 'time' dataset)")
+        try:
+            time = f["time"][()]
+            attrs = {k: (v.item() if hasattr(v, "item") else v) for k, v in f.attrs.items()}
 
-        def visit(name: str, obj: Any) -> None:
-            if isinstance(obj, h5py.Dataset) and name != "time":
-                key = name.replace("/", ".")
-                lengths[key] = obj.shape[0]
-                units[key] = str(obj.attrs.get("unit", ""))
-                descs[key] = str(obj.attrs.get("description", ""))
+            def visit(name: str, obj: Any) -> None:
+                if isinstance(obj, h5py.Dataset) and name != "time":
+                    key = name.replace("/", ".")
+                    lengths[key] = obj.shape[0]
+                    units[key] = str(obj.attrs.get("unit", ""))
+                    descs[key] = str(obj.attrs.get("description", ""))
 
-        f.visititems(visit)
-        # rows every channel holds (a killed run may leave the last flush partly written)
-        n = min([len(time), *lengths.values()])
-        if until_s is not None:
-            n = min(n, int(np.searchsorted(time[:n], until_s, side="left")))
-        if lazy:
-            channels: Mapping[str, np.ndarray] = _LazyChannels(p, list(lengths), n)
-        else:
-            channels = {k: f[k.replace(".", "/")][:n] for k in lengths}
+            f.visititems(visit)
+            # rows every channel holds (a killed run may leave the last flush partly written)
+            n = min([len(time), *lengths.values()])
+            if until_s is not None:
+                n = min(n, int(np.searchsorted(time[:n], until_s, side="left")))
+            if lazy:
+                channels: Mapping[str, np.ndarray] = _LazyChannels(p, list(lengths), n)
+            else:
+                channels = {k: f[k.replace(".", "/")][:n] for k in lengths}
+        except OSError as e:
+            raise TwinError(f"{p}: cannot be read (truncated or corrupt): "
+                            f"{str(e).splitlines()[0]}") from None  # fmt: skip
     return Results(time[:n], channels, units, descs, attrs)

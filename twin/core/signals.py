@@ -1,0 +1,82 @@
+"""Signals that end a run: SIGINT (Ctrl-C) and SIGTERM both interrupt it cleanly.
+
+Python turns SIGINT into :class:`KeyboardInterrupt`; SIGTERM (``kill``, a batch system's
+time limit) ends a process at once unless handled. :func:`interrupt_on_signals` makes both raise
+:class:`Interrupted` (a :class:`KeyboardInterrupt`, so code that handles Ctrl-C handles both),
+and :func:`deferred_signals` holds them off while a run writes its last files, so that a second
+Ctrl-C cannot leave a half-written run directory.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import threading
+from collections.abc import Iterator
+
+__all__ = ["Interrupted", "deferred_signals", "interrupt_on_signals"]
+
+_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+class Interrupted(KeyboardInterrupt):
+    """A run was asked to stop by a signal (``signal_name``: "SIGINT" or "SIGTERM")."""
+
+    def __init__(self, signal_name: str = "SIGINT") -> None:
+        super().__init__(signal_name)
+        self.signal_name = signal_name
+
+
+def _raise(signum, frame) -> None:
+    raise Interrupted(signal.Signals(signum).name)
+
+
+def _main_thread() -> bool:
+    return threading.current_thread() is threading.main_thread()
+
+
+@contextlib.contextmanager
+def interrupt_on_signals() -> Iterator[None]:
+    """Within the block, SIGINT and SIGTERM raise :class:`Interrupted` (main thread only; a
+    signal ignored by the parent, as in a background job, stays ignored)."""
+    if not _main_thread():
+        yield
+        return
+    old = {}
+    for s in _SIGNALS:
+        prev = signal.getsignal(s)
+        if prev is signal.SIG_IGN:
+            continue
+        old[s] = prev
+        signal.signal(s, _raise)
+    try:
+        yield
+    finally:
+        for s, prev in old.items():
+            signal.signal(s, prev)
+
+
+@contextlib.contextmanager
+def deferred_signals() -> Iterator[list[str]]:
+    """Within the block, SIGINT and SIGTERM are only recorded (the yielded list gets their
+    names): the block runs to its end."""
+    got: list[str] = []
+    if not _main_thread():
+        yield got
+        return
+
+    def note(signum, frame) -> None:
+        got.append(signal.Signals(signum).name)
+
+    old = {}
+    for s in _SIGNALS:
+        prev = signal.getsignal(s)
+        if prev is signal.SIG_IGN:
+            continue
+        old[s] = prev
+        signal.signal(s, note)
+    try:
+        yield got
+    finally:
+        for s, prev in old.items():
+            signal.signal(s, prev)
