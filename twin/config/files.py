@@ -17,7 +17,7 @@ from typing import Any
 
 from twin.config.resolve import Leaf, flatten, resolve_scenario
 from twin.config.scenario import Scenario
-from twin.core.errors import ScenarioError
+from twin.core.errors import ScenarioError, shown
 
 __all__ = [
     "list_scenarios",
@@ -72,6 +72,8 @@ def find_scenario(name_or_path: str | Path, relative_to: Path | None = None) -> 
 
 def _read_toml(path: Path) -> dict[str, Any]:
     try:
+        if not path.is_file():
+            raise ScenarioError(f"{path}: not a regular file")
         size = path.stat().st_size
         if size > MAX_FILE_BYTES:
             raise ScenarioError(f"{path.name}: {size} bytes, a scenario file is at most "
@@ -82,6 +84,8 @@ def _read_toml(path: Path) -> dict[str, Any]:
         raise ScenarioError(f"{path.name}: not valid TOML: {e}") from None
     except RecursionError:
         raise ScenarioError(f"{path.name}: nested too deeply") from None
+    except ValueError as e:  # an integer beyond Python's 4300-digit limit
+        raise ScenarioError(f"{path.name}: not a usable TOML value: {e}") from None
     except OSError as e:
         raise ScenarioError(f"{path}: cannot read: {e.strerror or e}") from None
 
@@ -103,7 +107,9 @@ def read_tree(path: Path, _seen: tuple[Path, ...] = ()) -> dict[str, Leaf]:
     if parent is None:
         return leaves
     if not isinstance(parent, str) or not parent:
-        raise ScenarioError(f"{path.name}: extends = {parent!r}: must be a scenario name or path")
+        raise ScenarioError(
+            f"{path.name}: extends = {shown(parent)}: must be a scenario name or path"
+        )
     base = read_tree(find_scenario(parent, relative_to=path.parent), (*_seen, path))
     base = {k: Leaf(v.value, f"{v.origin}, extended by {path.name}") for k, v in base.items()}
     if "events" in leaves:
@@ -122,15 +128,19 @@ def parse_overrides(items: list[str] | None) -> dict[str, Any]:
         key, sep, raw = item.partition("=")
         key = key.strip()
         if not sep or not key:
-            raise ScenarioError(f"override {item!r} must look like key=value")
+            raise ScenarioError(f"override {shown(item)} must look like key=value")
         if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*", key):
-            raise ScenarioError(f"override {item!r}: {key!r} is not a dotted key")
+            raise ScenarioError(f"override {shown(item)}: {shown(key)} is not a dotted key")
         try:
             value = tomllib.loads(f"v = {raw.strip()}")["v"]
         except tomllib.TOMLDecodeError:
             value = raw.strip()
         except RecursionError:
             raise ScenarioError(f"override {key!r}: nested too deeply") from None
+        except ValueError:  # an integer beyond Python's 4300-digit limit
+            raise ScenarioError(
+                f"override {key!r}: a number of {len(raw.strip())} characters is too large"
+            ) from None
         out[key] = value
     return out
 

@@ -30,9 +30,11 @@ from twin.config.registry import (
     section_fields,
 )
 from twin.config.scenario import Scenario, StationConfig
-from twin.core.errors import ParameterError, ScenarioError
+from twin.core.errors import ParameterError, ScenarioError, shown
+from twin.core.params import MAX_CHARS
 from twin.flight.params import default_surfaces
 from twin.hydraulics.circuit import CircuitParams
+from twin.io.rundir import check_plain_name
 from twin.safety.events import KIND_NAMES, EventParams
 from twin.safety.loader_events import LOADER_KIND_NAMES, LoaderEventParams
 from twin.sensors.models import SensorSet
@@ -73,7 +75,7 @@ class Resolution:
 
 def _fmt(value: Any, unit: str) -> str:
     u = f" {unit}" if unit not in ("", "1") else ""
-    return f"{value!r}{u}"
+    return f"{shown(value)}{u}"
 
 
 def flatten(tree: dict[str, Any], origin: str, prefix: str = "") -> dict[str, Leaf]:
@@ -214,19 +216,26 @@ def _check_meta(meta: dict[str, Any]) -> tuple[str, str, str, str]:
             raise ScenarioError(f"missing key {key!r}")
     for key in ("name", "description", "station", "kind"):
         if key in meta and not isinstance(meta[key], str):
-            raise ScenarioError(f"{key} = {meta[key]!r}: must be a string")
+            raise ScenarioError(f"{key} = {shown(meta[key])}: must be a string")
+    check_plain_name("name", meta["name"])
+    if len(meta.get("description", "")) > MAX_CHARS:
+        raise ScenarioError(
+            f"description = {shown(meta['description'])}: must be at most {MAX_CHARS} characters"
+        )
     kind, station = meta["kind"], meta["station"]
     if kind not in KINDS:
-        raise ScenarioError(f"kind = {kind!r}: must be one of {list(KINDS)}")
+        raise ScenarioError(f"kind = {shown(kind)}: must be one of {list(KINDS)}")
     k = KINDS[kind]
     if not k.runs_on(station):
         known = [*k.rigs, *k.parts]
         if station not in PARTS and station not in RIGS:
             raise ScenarioError(
-                f"station = {station!r}: not a station part or rig; known: "
+                f"station = {shown(station)}: not a station part or rig; known: "
                 f"{', '.join([*PARTS, *RIGS])}"
             )
-        raise ScenarioError(f"station = {station!r}: kind = {kind!r} runs on {', '.join(known)}")
+        raise ScenarioError(
+            f"station = {shown(station)}: kind = {shown(kind)} runs on {', '.join(known)}"
+        )
     return meta["name"], meta.get("description", ""), station, kind
 
 
@@ -318,7 +327,7 @@ def _unused_reason(st: StationConfig, kind: str, section: str, name: str, layer:
                 f"{', '.join(users) if users else 'no part'}")  # fmt: skip
     k = KINDS[kind]
     if section in k.not_used:
-        return f"not used by kind {kind!r} ({k.not_used[section]})"
+        return f"not used by kind {shown(kind)} ({k.not_used[section]})"
     for rule in RULES:
         if rule.section == section and (not rule.fields or name in rule.fields):
             if not rule.when(st, kind):
@@ -379,7 +388,7 @@ def _events(raw: Any, kind: str, station_names: tuple[str, ...], end_steps: int,
     if raw is None:
         return ()
     if not isinstance(raw, list):
-        raise ScenarioError(f"events must be an array of tables ([[events]]), got {raw!r}")
+        raise ScenarioError(f"events must be an array of tables ([[events]]), got {shown(raw)}")
     if len(raw) > MAX_EVENTS:
         raise ScenarioError(f"events: {len(raw)} entries, at most {MAX_EVENTS}")
     stick = KINDS[kind].events == "loader"
@@ -389,14 +398,15 @@ def _events(raw: Any, kind: str, station_names: tuple[str, ...], end_steps: int,
     for n, e in enumerate(raw):
         path = f"events[{n}]"
         if not isinstance(e, dict):
-            raise ScenarioError(f"{path} must be a table, got {e!r}")
+            raise ScenarioError(f"{path} must be a table, got {shown(e)}")
         if "kind" not in e:
             raise ScenarioError(f"{path}.kind: missing; known: {', '.join(own)}")
         ek = e["kind"]
         if isinstance(ek, str) and ek not in own and ek in other:
             what = "an air-load station event" if stick else "a control-loader event"
             raise ScenarioError(
-                f"{path}.kind = {ek!r}: {what}, not for kind = {kind!r}; known: {', '.join(own)}"
+                f"{path}.kind = {shown(ek)}: {what}, not for kind = {shown(kind)}; known: "
+                f"{', '.join(own)}"
             )
         names = {f.name for f in dataclasses.fields(cls)}
         for key in e:
@@ -413,12 +423,12 @@ def _events(raw: Any, kind: str, station_names: tuple[str, ...], end_steps: int,
             raise ScenarioError(f"{path}.{rest}" if head == cls.__name__ else msg) from None
         if not stick and ev.station and ev.station not in station_names:
             raise ScenarioError(
-                f"{path}.station = {ev.station!r}: not a station of this scenario; known: "
+                f"{path}.station = {shown(ev.station)}: not a station of this scenario; known: "
                 f"{', '.join(station_names)}"
             )
         if math.ceil(ev.time_s / dt - 1e-9) >= end_steps:
             raise ScenarioError(
-                f"{path}.time_s = {ev.time_s!r} s: after the run's end at {end_s:.6g} s"
+                f"{path}.time_s = {shown(ev.time_s)} s: after the run's end at {end_s:.6g} s"
             )
         out.append(ev)
     return tuple(out)
@@ -440,7 +450,7 @@ def resolve_scenario(
     for stn, sec, fld in [*tree.station, *over.station]:
         if stn not in names:
             raise ScenarioError(
-                f"stations.{stn}.{sec}.{fld}: {stn!r} is not a station of {station!r}; known: "
+                f"stations.{stn}.{sec}.{fld}: {stn!r} is not a station of {shown(station)}; known: "
                 f"{', '.join(names)}{did_you_mean(stn, list(names))}"
             )
     res = Resolution()
@@ -469,7 +479,7 @@ def resolve_scenario(
                     leaf = lay[-1][1]
                     raise ScenarioError(
                         f"{path}.{fname} = {_fmt(leaf.value, f.metadata['unit'])}: [{base}] is "
-                        f"not used by kind {kind!r}"
+                        f"not used by kind {shown(kind)}"
                     )
                 values[fname] = lay[-1]
         if surface:

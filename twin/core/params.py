@@ -13,7 +13,7 @@ import dataclasses
 import math
 from typing import Any
 
-from twin.core.errors import ParameterError
+from twin.core.errors import ParameterError, shown
 
 __all__ = ["ParamSet", "describe", "param", "replace_checked"]
 
@@ -60,9 +60,16 @@ def param(
     return dataclasses.field(default=default, metadata=meta)
 
 
+#: Bounds on what a parameter can hold (assumed: far beyond any rig's use, small enough that
+#: a mistyped value is refused before anything is allocated for it).
+MAX_INT = 2**63 - 1  # the compiled kernels' int64
+MAX_ITEMS = 100_000  # numbers in a list parameter
+MAX_CHARS = 10_000  # characters of a string parameter (descriptions)
+
+
 def _fail(obj: Any, name: str, value: Any, unit: str, why: str) -> None:
     unit_txt = "" if unit in ("", "1") else f" {unit}"
-    raise ParameterError(f"{type(obj).__name__}.{name} = {value!r}{unit_txt}: {why}")
+    raise ParameterError(f"{type(obj).__name__}.{name} = {shown(value)}{unit_txt}: {why}")
 
 
 class ParamSet:
@@ -79,13 +86,18 @@ class ParamSet:
             if kind is float:
                 if isinstance(value, bool) or not isinstance(value, int | float):
                     _fail(self, f.name, value, unit, "must be a number")
-                value = float(value)
+                try:
+                    value = float(value)
+                except OverflowError:
+                    _fail(self, f.name, value, unit, "must be a finite number (too large)")
                 if not math.isfinite(value):
                     _fail(self, f.name, value, unit, "must be finite")
                 object.__setattr__(self, f.name, value)
             elif kind is int:
                 if isinstance(value, bool) or not isinstance(value, int):
                     _fail(self, f.name, value, unit, "must be an integer")
+                if not -MAX_INT - 1 <= value <= MAX_INT:
+                    _fail(self, f.name, value, unit, "must fit a 64-bit signed integer")
             elif kind is bool:
                 if not isinstance(value, bool):
                     _fail(self, f.name, value, unit, "must be true or false")
@@ -95,10 +107,16 @@ class ParamSet:
                     value = tuple(value)
                 if not isinstance(value, tuple) or not value:
                     _fail(self, f.name, value, unit, "must be a non-empty list of numbers")
+                if len(value) > MAX_ITEMS:
+                    _fail(self, f.name, value, unit, f"must hold at most {MAX_ITEMS} numbers")
                 for item in value:
                     if isinstance(item, bool) or not isinstance(item, int | float):
                         _fail(self, f.name, value, unit, "must be a list of numbers")
-                    if not math.isfinite(item):
+                    try:
+                        finite = math.isfinite(item)
+                    except OverflowError:
+                        finite = False
+                    if not finite:
                         _fail(self, f.name, value, unit, "must hold finite numbers")
                 value = tuple(float(item) for item in value)
                 object.__setattr__(self, f.name, value)
@@ -108,6 +126,8 @@ class ParamSet:
             elif kind is str:
                 if not isinstance(value, str):
                     _fail(self, f.name, value, unit, "must be a string")
+                if len(value) > MAX_CHARS:
+                    _fail(self, f.name, value, unit, f"must be at most {MAX_CHARS} characters")
                 if meta["choices"] is not None and value not in meta["choices"]:
                     _fail(self, f.name, value, unit, f"must be one of {list(meta['choices'])}")
                 continue
