@@ -1,19 +1,78 @@
 """The ``twin`` command line: list and run scenarios, plot results.
 
-Errors a user can cause (bad scenario, bad override) print one line and exit with status 2;
-a run that diverges prints what went unstable and when, keeps its results and exits with 3.
+Every command ends with one line and an exit code on bad input or failure, never a traceback:
+
+====  ==========================================================================================
+0     done (a run completed)
+2     bad input: an option, a scenario, a file or a directory that cannot be used
+3     a run diverged (it keeps its results and says what went unstable and when)
+4     a run tripped the rig supervisor
+5     a run failed (e.g. the disk filled: its rows so far and a summary stay)
+70    an internal error: one line, and the file the full traceback was written to
+130   interrupted by SIGINT (Ctrl-C); 143 by SIGTERM (a run keeps its data and a summary)
+====  ==========================================================================================
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
+import tempfile
+import traceback
 from pathlib import Path
 
-from twin.core.errors import TwinError
+from twin.core.errors import TwinError, shown
+from twin.core.signals import interrupt_on_signals
 
 __all__ = ["main"]
+
+EXIT_USAGE, EXIT_DIVERGED, EXIT_TRIPPED, EXIT_FAILED, EXIT_INTERNAL = 2, 3, 4, 5, 70
+EXIT_SIGNAL = {"SIGINT": 130, "SIGTERM": 143}
+
+
+def _line(e: BaseException) -> str:
+    """The first line of an error's message (its type if it has none)."""
+    text = str(e).strip()
+    return text.splitlines()[0] if text else type(e).__name__
+
+
+class UsageError(TwinError):
+    """A command line that cannot be parsed or an option out of range."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (raised, so that :func:`main` prints them)."""
+
+    def error(self, message: str):  # type: ignore[override]
+        raise UsageError(f"{self.prog}: {message} (see {self.prog} --help)")
+
+
+def number(lo: float | None = None, hi: float | None = None, *, integer: bool = False,
+           open_lo: bool = False, unit: str = ""):  # fmt: skip
+    """argparse type: a finite number (an integer with ``integer``) in ``[lo, hi]`` (``(lo,
+    hi]`` with ``open_lo``)."""
+    u = f" {unit}" if unit else ""
+
+    def parse(text: str):
+        try:
+            v = int(text, 10) if integer else float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{shown(text)}: not {'an integer' if integer else 'a number'}"
+            ) from None
+        if not integer and not math.isfinite(v):
+            raise argparse.ArgumentTypeError(f"{shown(text)}: must be finite")
+        if lo is not None and (v <= lo if open_lo else v < lo):
+            op = ">" if open_lo else ">="
+            raise argparse.ArgumentTypeError(f"{shown(text)}{u}: must be {op} {lo:g}{u}")
+        if hi is not None and v > hi:
+            raise argparse.ArgumentTypeError(f"{shown(text)}{u}: must be <= {hi:g}{u}")
+        return v
+
+    parse.__name__ = "integer" if integer else "number"
+    return parse
 
 
 def _fmt(v: object) -> str:
@@ -135,13 +194,62 @@ def _cmd_show(args: argparse.Namespace) -> int:
     return 0
 
 
+def _fresh_dir(base: Path) -> Path:
+    """``base`` if it holds no run, else the first ``base-2``, ``base-3``, ... that does not."""
+    from twin.io.rundir import run_state
+
+    if not base.exists() or run_state(base)["status"] == "empty":
+        return base
+    for i in range(2, 10_000):
+        cand = base.with_name(f"{base.name}-{i}")
+        if not cand.exists() or run_state(cand)["status"] == "empty":
+            return cand
+    raise TwinError(f"{base}: 10000 numbered run directories exist; give --out")
+
+
+def _add_file(out: Path, name: str) -> None:
+    """List a file the CLI added to a run directory in its summary (so that --overwrite
+    removes it with the run)."""
+    from twin.io.rundir import write_json_atomic
+    from twin.io.summary import read_summary
+
+    try:
+        summ = read_summary(out)
+        if name not in summ.get("files", []):
+            summ["files"] = [*summ.get("files", []), name]
+            write_json_atomic(out / "summary.json", summ)
+    except (OSError, ValueError, TwinError):
+        pass
+
+
+def _exit_code(summary: dict) -> int:
+    status = summary["status"]
+    if status == "completed":
+        return 0
+    if status == "diverged":
+        return EXIT_DIVERGED
+    if status == "tripped":
+        return EXIT_TRIPPED
+    if status == "interrupted":
+        return EXIT_SIGNAL["SIGTERM" if "SIGTERM" in summary.get("message", "") else "SIGINT"]
+    return EXIT_FAILED
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from twin.config import load_scenario
     from twin.experiments import create_experiment
     from twin.viz.plots import plot_run
 
     sc = load_scenario(args.scenario, args.set)
-    out = Path(args.out) if args.out else Path("runs") / sc.name
+    if args.out:
+        out = Path(args.out)
+    else:
+        out = Path("runs") / sc.name
+        if not args.overwrite:
+            fresh = _fresh_dir(out)
+            if fresh != out:
+                print(f"note       {out} holds a run: writing {fresh} (--overwrite replaces it)")
+            out = fresh
     sim = create_experiment(sc)
     view = None
     if args.view:
@@ -150,21 +258,69 @@ def _cmd_run(args: argparse.Namespace) -> int:
         view = LiveView(sim.model, rate_hz=args.view_rate)
         print(f"live view: {view.web_url}  (loopback only)", flush=True)
     try:
-        outcome = sim.run(out, view=view)
+        outcome = sim.run(out, view=view, overwrite=args.overwrite)
     finally:
         if view is not None:
             print(f"live view: {view.updates} updates")
             view.close()
-    png = plot_run(out)
-    print(format_summary(outcome.summary))
-    print(f"\nresults    {out / 'results.h5'}\nsummary    {out / 'summary.json'}\nplot       {png}")
-    if outcome.summary["status"] == "diverged":
-        print(f"error: {outcome.summary['message']}", file=sys.stderr)
-        return 3
-    if outcome.summary["status"] == "tripped":
-        print(f"tripped: {outcome.summary['message']}", file=sys.stderr)
-        return 4
-    return 0 if outcome.summary["status"] == "completed" else 130
+    summ = outcome.summary
+    print(format_summary(summ))
+    lines = [f"\nresults    {out / 'results.h5'}", f"summary    {out / 'summary.json'}"]
+    if summ["status"] in ("completed", "tripped", "diverged", "interrupted"):
+        try:
+            png = plot_run(out)
+            _add_file(out, png.name)
+            lines.append(f"plot       {png}")
+        except (TwinError, OSError, KeyError, ValueError) as e:
+            lines.append(f"plot       not made: {_line(e)}")
+    print("\n".join(lines))
+    code = _exit_code(summ)
+    if code:
+        print(f"{summ['status']}: {summ['message']}", file=sys.stderr)
+    return code
+
+
+def _cmd_repair(args: argparse.Namespace) -> int:
+    from twin.io.rundir import repair_run, run_state
+
+    path = Path(args.dir)
+    if not path.is_dir():
+        raise TwinError(f"{path}: not a run directory")
+    done = repair_run(path)
+    st = run_state(path)
+    summ = st["summary"] or {}
+    what = f"{st['status']} run of {summ.get('scenario', '?')}" if summ else st["status"]
+    if done:
+        print(f"{path}: {what}; cleared the write flags of {', '.join(done)}: they open in "
+              "h5py, h5dump and MATLAB now")  # fmt: skip
+    else:
+        print(f"{path}: {what}; nothing to repair")
+    return 0
+
+
+def _run_dir(path: str) -> Path:
+    """A directory that holds a run (finished, killed or running), else a one-line error."""
+    from twin.io.rundir import run_state
+
+    p = Path(path)
+    if not p.exists():
+        raise TwinError(f"{p}: no such run directory")
+    if not p.is_dir():
+        raise TwinError(f"{p}: not a directory (give a run's results directory)")
+    if run_state(p)["status"] == "empty":
+        raise TwinError(f"{p}: holds no run (no summary.json or results.h5)")
+    return p
+
+
+def _out_file(path: str, suffix: str) -> Path:
+    p = Path(path)
+    if p.is_dir():
+        raise TwinError(f"{p}: is a directory; give a {suffix} file name")
+    if p.suffix.lower() != suffix:
+        raise TwinError(f"{p}: must end in {suffix}")
+    if not p.parent.is_dir():
+        raise TwinError(f"{p.parent}: no such directory for {p.name}")
+    return p
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
@@ -172,21 +328,32 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
     if not args.mp4 and not args.html:
         raise TwinError("replay: give --mp4 FILE and/or --html FILE")
-    if args.mp4:
-        r = render_mp4(args.dir, args.mp4, width=args.width, height=args.height, fps=args.fps,
+    run_dir = _run_dir(args.dir)
+    mp4 = _out_file(args.mp4, ".mp4") if args.mp4 else None
+    html = _out_file(args.html, ".html") if args.html else None
+    if mp4 is not None:
+        r = render_mp4(run_dir, mp4, width=args.width, height=args.height, fps=args.fps,
                        camera=args.camera, slowdown=args.slowdown)  # fmt: skip
         print(
             f"mp4        {r['path']}: {r['frames']} frames, rendered at {r['render_fps']:.1f} fps"
         )
-    if args.html:
-        print(f"html       {export_html(args.dir, args.html, fps=args.fps)}")
+    if html is not None:
+        print(f"html       {export_html(run_dir, html, fps=args.fps)}")
     return 0
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
     from twin.viz.plots import plot_run
 
-    print(plot_run(args.dir, args.out))
+    run_dir = _run_dir(args.dir)
+    out = _out_file(args.out, ".png") if args.out else None
+    try:
+        png = plot_run(run_dir, out)
+    except KeyError as e:
+        raise TwinError(f"{run_dir}: its results lack channel {e}: not a whole run") from None
+    if out is None:
+        _add_file(run_dir, png.name)
+    print(png)
     return 0
 
 
@@ -201,12 +368,21 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
 
     src = Path(args.source)
     if src.is_dir():
-        data = data_from_results(src, args.station)
+        _run_dir(args.source)
+        try:
+            data = data_from_results(src, args.station)
+        except KeyError as e:
+            raise TwinError(f"{src}: no DUT channel {e} (a run of a station with a DUT; "
+                            "--station picks one)") from None  # fmt: skip
     elif src.suffix.lower() == ".csv":
         data = CalibrationData.from_csv(src)
     else:
-        raise TwinError(f"source {str(src)!r}: must be a results directory or a .csv file")
-    start = {k: float(v) for k, v in parse_overrides(args.start).items()}
+        raise TwinError(f"source {shown(str(src))}: must be a results directory or a .csv file")
+    start = {}
+    for k, v in parse_overrides(args.start).items():
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise TwinError(f"--start {k}={shown(v)}: must be a finite number")
+        start[k] = float(v)
     res = calibrate_dut(args.model, data, start=start, method=args.method,
                         rng=np.random.default_rng(args.seed), max_evals=args.max_evals)  # fmt: skip
     out = Path(args.out) if args.out else (src if src.is_dir() else src.parent)
@@ -275,7 +451,7 @@ def _cmd_analyze_linear(args: argparse.Namespace) -> int:
                 f"{m.gain_crossover_hz:9.1f} {m.bandwidth_hz:8.1f}"
             )
         curves.append((f"{model} model, K_p = {kp:.3g} 1/N", F_HZ, kp * plant))
-    out = Path(args.out) if args.out else Path("runs") / f"linear-{sc.name}.png"
+    out = _out_file(args.out, ".png") if args.out else Path("runs") / f"linear-{sc.name}.png"
     out.parent.mkdir(parents=True, exist_ok=True)
     bode_figure(curves, out, title=f"open loop L = K_p F/u, {sc.station}")
     print(f"\nBode plot  {out}")
@@ -290,8 +466,11 @@ def _cmd_analyze_sweep(args: argparse.Namespace) -> int:
     from twin.analysis.sweep import stepped_sine
     from twin.config import load_scenario, parse_overrides
 
+    out = _out_file(args.out, ".png") if args.out else None
     over = parse_overrides(args.set)
     sc = load_scenario(args.scenario, over)
+    if args.frequencies and len(args.frequencies) > 200:
+        raise TwinError(f"--frequencies: {len(args.frequencies)} given, at most 200")
     freqs = np.array(args.frequencies or [5, 10, 20, 50, 100, 150, 200, 300], dtype=float)
     r = stepped_sine(args.scenario, freqs, path=args.path, overrides=over)
     mech = station_mechanics(sc)
@@ -312,7 +491,7 @@ def _cmd_analyze_sweep(args: argparse.Namespace) -> int:
             f"{f:8.1f} {20 * np.log10(abs(g)):9.2f} {np.degrees(np.angle(g)):8.2f} "
             f"{20 * np.log10(abs(g) / abs(lv)):9.2f} {np.degrees(np.angle(g / lv)):8.2f}"
         )
-    out = Path(args.out) if args.out else Path("runs") / f"sweep-{sc.name}-{args.path}.png"
+    out = out or Path("runs") / f"sweep-{sc.name}-{args.path}.png"
     out.parent.mkdir(parents=True, exist_ok=True)
     bode_figure([(f"linear, {m} model", F_HZ, v) for m, v in lin.items()], out,
                 title=f"{sc.name}: {what}",
@@ -336,7 +515,9 @@ def _cmd_campaign_run(args: argparse.Namespace) -> int:
             print(f"{c.case_id}  {vals}" + (f"  [error: {c.error}]" if c.error else ""))
         return 0
     r = run_campaign(camp, out, workers=args.workers, scheduler=args.scheduler,
-                     retry_failed=args.retry_failed, progress=sys.stderr)  # fmt: skip
+                     retry_failed=args.retry_failed, progress=sys.stderr,
+                     tls_ca_file=args.tls_ca_file, tls_cert=args.tls_cert,
+                     tls_key=args.tls_key, insecure=args.insecure)  # fmt: skip
     print(
         f"ran        {len(r.executed)} cases ({len(r.failed)} failed) on {r.workers} workers; "
         f"skipped {len(r.skipped_completed)} completed and {len(r.skipped_failed)} failed"
@@ -352,10 +533,18 @@ def _cmd_campaign_run(args: argparse.Namespace) -> int:
         )
     for m in r.missing_metrics:
         print(f"warning: metric {m!r} is in no completed case's summary.json", file=sys.stderr)
-    print(f"table      {r.table_path}\nreport     twin campaign report {out}")
+    if r.table_error:
+        print(f"table      not written: {r.table_error}")
+    else:
+        print(f"table      {r.table_path}\nreport     twin campaign report {out}")
+    if r.stopped:
+        print(f"stopped: {r.stopped}; free space and run the same command again to resume",
+              file=sys.stderr)  # fmt: skip
+        return EXIT_FAILED
     if r.interrupted:
-        print("interrupted: run the same command again to resume", file=sys.stderr)
-        return 130
+        print(f"interrupted by {r.signal_name}: run the same command again to resume",
+              file=sys.stderr)  # fmt: skip
+        return EXIT_SIGNAL.get(r.signal_name, 130)
     return 0
 
 
@@ -366,8 +555,11 @@ def _cmd_campaign_report(args: argparse.Namespace) -> int:
     return 0
 
 
+_SET_HELP = "override a scenario value, e.g. --set run.duration_s=0.2 (repeatable)"
+
+
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="twin", description="Iron Bird digital twin")
+    ap = _Parser(prog="twin", description="Iron Bird digital twin")
     sub = ap.add_subparsers(dest="command", required=True)
     p = sub.add_parser("list", help="list the scenarios")
     p.set_defaults(func=_cmd_list)
@@ -381,26 +573,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_show)
     p = sub.add_parser("run", help="run a scenario: results.h5, summary.json and a plot")
     p.add_argument("scenario", help="scenario name (see 'twin list') or path to a .toml file")
-    p.add_argument("--out", help="results directory (default runs/<scenario>)")
-    p.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scenario value, e.g. --set run.duration_s=0.2 (repeatable)",
-    )
+    p.add_argument("--out", help="results directory (default runs/<scenario>, or runs/"
+                   "<scenario>-N if that holds a run)")  # fmt: skip
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace the run the results directory holds")  # fmt: skip
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=_SET_HELP)
     p.add_argument("--view", action="store_true", help="live meshcat view (127.0.0.1 only)")
-    p.add_argument("--view-rate", type=float, default=2.0, help="live view updates per second")
+    p.add_argument("--view-rate", type=number(0, 1000, open_lo=True, unit="Hz"), default=2.0,
+                   help="live view updates per second")  # fmt: skip
     p.set_defaults(func=_cmd_run)
+    p = sub.add_parser("repair", help="make a killed run's HDF5 files open in every tool")
+    p.add_argument("dir", help="results directory of a killed run")
+    p.set_defaults(func=_cmd_repair)
     p = sub.add_parser("replay", help="render a recorded run: MP4 (offscreen) or meshcat HTML")
     p.add_argument("dir")
     p.add_argument("--mp4", help="MP4 file to write")
     p.add_argument("--html", help="self-contained meshcat HTML animation to write")
-    p.add_argument("--width", type=int, default=640)
-    p.add_argument("--height", type=int, default=360)
-    p.add_argument("--fps", type=float, default=30.0)
+    p.add_argument("--width", type=number(16, 7680, integer=True, unit="px"), default=640)
+    p.add_argument("--height", type=number(16, 4320, integer=True, unit="px"), default=360)
+    p.add_argument("--fps", type=number(0, 240, open_lo=True, unit="1/s"), default=30.0)
     p.add_argument("--camera", help="MJCF camera name (e.g. overview, side_view)")
-    p.add_argument("--slowdown", type=float, default=1.0, help="2 = half speed")
+    p.add_argument("--slowdown", type=number(0.001, 1000), default=1.0, help="2 = half speed")
     p.set_defaults(func=_cmd_replay)
     p = sub.add_parser(
         "calibrate", help="fit a DUT model (EMA: J_m, B, K_t; SHA: K_p, w, delta, valve limits)"
@@ -414,8 +607,8 @@ def build_parser() -> argparse.ArgumentParser:
         default="complex-rf",
         help="complex-rf (default), differential-evolution, nelder-mead, ...",
     )
-    p.add_argument("--max-evals", type=int, default=3000)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--max-evals", type=number(1, 1_000_000, integer=True), default=3000)
+    p.add_argument("--seed", type=number(0, 2**63 - 1, integer=True), default=0)
     p.add_argument("--start", action="append", default=[], metavar="PARAM=VALUE")
     p.add_argument("--out", help="where calibration.json and calibration.png go")
     p.set_defaults(func=_cmd_calibrate)
@@ -423,56 +616,106 @@ def build_parser() -> argparse.ArgumentParser:
     asub = an.add_subparsers(dest="analysis", required=True)
     p = asub.add_parser("linear", help="linearised station: gains, margins, design, Bode PNG")
     p.add_argument("target", help="scenario name/path or station (e.g. ema_station)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    p.add_argument("--load-pressure", type=float, default=0.0, help="operating P_L [Pa]")
-    p.add_argument("--speed", type=float, default=0.0, help="operating piston speed [m/s]")
-    p.add_argument("--phase-margin", type=float, default=60.0, help="design target [deg]")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=_SET_HELP)
+    p.add_argument("--load-pressure", type=number(-1e9, 1e9, unit="Pa"), default=0.0,
+                   help="operating P_L [Pa]")  # fmt: skip
+    p.add_argument("--speed", type=number(-100, 100, unit="m/s"), default=0.0,
+                   help="operating piston speed [m/s]")  # fmt: skip
+    p.add_argument("--phase-margin", type=number(0, 90, open_lo=True, unit="deg"), default=60.0,
+                   help="design target [deg]")  # fmt: skip
     p.add_argument("--out", help="Bode PNG path")
     p.set_defaults(func=_cmd_analyze_linear)
     p = asub.add_parser("sweep", help="stepped-sine identification of the nonlinear twin")
     p.add_argument("scenario")
     p.add_argument("--path", choices=("command", "disturbance"), default="command")
-    p.add_argument("--frequencies", type=float, nargs="+", metavar="HZ")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--frequencies", type=number(0, 5000, open_lo=True, unit="Hz"), nargs="+",
+                   metavar="HZ", help="at most 200 frequencies in (0, 5000] Hz")  # fmt: skip
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=_SET_HELP)
     p.add_argument("--out", help="Bode PNG path")
     p.set_defaults(func=_cmd_analyze_sweep)
     cp = sub.add_parser("campaign", help="parameter sweeps and Monte Carlo runs (Dask)")
     csub = cp.add_subparsers(dest="campaign_command", required=True)
     p = csub.add_parser("run", help="run (or resume) the cases of a campaign file")
     p.add_argument("file", help="campaign TOML file (see campaigns/)")
-    p.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
+    p.add_argument("--workers", type=number(1, 256, integer=True),
+                   help="local worker processes (default: one per core)")  # fmt: skip
     p.add_argument(
         "--scheduler",
         metavar="ADDRESS",
-        help="existing dask.distributed scheduler, e.g. tcp://127.0.0.1:8786",
+        help="existing dask.distributed scheduler: tls://HOST:PORT with --tls-ca-file, "
+        "--tls-cert and --tls-key; tcp:// only with --insecure",
     )
+    p.add_argument("--tls-ca-file", help="CA certificate of the scheduler (PEM)")
+    p.add_argument("--tls-cert", help="this client's certificate (PEM)")
+    p.add_argument("--tls-key", help="this client's private key (PEM)")
+    p.add_argument("--insecure", action="store_true",
+                   help="allow a plain tcp:// scheduler: anyone who reaches it runs code in its "
+                        "workers")  # fmt: skip
     p.add_argument("--out", help="campaign directory (default runs/campaign-<name>)")
     p.add_argument("--retry-failed", action="store_true", help="run the failed cases again")
     p.add_argument("--dry-run", action="store_true", help="list the cases, run nothing")
     p.set_defaults(func=_cmd_campaign_run)
     p = csub.add_parser("report", help="metrics table, sensitivity plots, worst cases")
     p.add_argument("dir", help="campaign directory")
-    p.add_argument("--top", type=int, default=5, help="worst cases listed per metric")
+    p.add_argument("--top", type=number(1, 10_000, integer=True), default=5,
+                   help="worst cases listed per metric")  # fmt: skip
     p.set_defaults(func=_cmd_campaign_report)
     p = sub.add_parser("plot", help="plot a results directory")
     p.add_argument("dir")
-    p.add_argument("--out")
+    p.add_argument("--out", help="PNG file (default DIR/<scenario>.png)")
     p.set_defaults(func=_cmd_plot)
     return ap
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+def _internal_error(e: BaseException) -> int:
+    """One line, and the full traceback in a new file (never a traceback on the terminal)."""
+    where = "(traceback not written)"
     try:
-        return args.func(args)
+        fd, path = tempfile.mkstemp(prefix="twin-traceback-", suffix=".txt")
+        with os.fdopen(fd, "w") as f:
+            f.write(f"twin {' '.join(sys.argv[1:])}\n\n")
+            f.write("".join(traceback.format_exception(e)))
+        where = f"(full traceback in {path})"
+    except OSError:
+        pass
+    print(f"internal error: {type(e).__name__}: {_line(e)} {where}", file=sys.stderr)
+    return EXIT_INTERNAL
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run one command; returns its exit code (see the module docstring)."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    try:
+        with interrupt_on_signals():
+            for a in argv:
+                if "\0" in a:
+                    raise UsageError(f"argument {shown(a)}: holds a NUL byte")
+            args = build_parser().parse_args(argv)
+            return args.func(args)
     except TwinError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+        print(f"error: {_line(e)}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt as e:  # SIGINT or SIGTERM outside a run (a run ends by itself)
+        how = getattr(e, "signal_name", "SIGINT")
+        print(f"interrupted by {how}", file=sys.stderr)
+        return EXIT_SIGNAL.get(how, 130)
     except BrokenPipeError:
         # the output went to a pipe that closed early (twin ... | head): not an error of ours
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 0
+    except OSError as e:  # a path that cannot be read or written
+        what = f"{e.filename}: " if getattr(e, "filename", None) else ""
+        print(f"error: {what}{e.strerror or e}", file=sys.stderr)
+        return EXIT_USAGE
+    except MemoryError:
+        print("error: out of memory", file=sys.stderr)
+        return EXIT_FAILED
+    except RecursionError:
+        print("error: input nested too deeply", file=sys.stderr)
+        return EXIT_USAGE
+    except Exception as e:
+        return _internal_error(e)
 
 
 if __name__ == "__main__":

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import io
 import json
 import math
 from collections.abc import Callable, Mapping, Sequence
@@ -36,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from twin.analysis.optimize import SCIPY_METHODS, minimize
-from twin.core.errors import ParameterError, TwinError
+from twin.core.errors import ParameterError, TwinError, shown
 
 __all__ = [
     "CSV_COLUMNS",
@@ -163,12 +164,16 @@ class CalibrationData:
                 )
             names[key] = str(col)
         path = Path(path)
-        with path.open(newline="") as fh:
+        try:
             rows = [
                 (lineno, row)
-                for lineno, row in enumerate(csv.reader(fh), start=1)
+                for lineno, row in enumerate(csv.reader(io.StringIO(_read_text(path))), start=1)
                 if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#")
             ]
+        except csv.Error as e:
+            raise ParameterError(f"{path}: not a readable CSV file: {e}") from None
+        if len(rows) > MAX_CSV_ROWS + 1:
+            raise ParameterError(f"{path}: {len(rows) - 1} data rows, at most {MAX_CSV_ROWS}")
         if not rows:
             raise ParameterError(f"{path}: empty CSV file, expected a header row")
         header = [c.strip() for c in rows[0][1]]
@@ -190,11 +195,11 @@ class CalibrationData:
                     )
                 try:
                     values[field].append(float(row[j]))
-                except ValueError as exc:
+                except ValueError:
                     raise ParameterError(
-                        f"{path}, line {lineno}, column {names[field]!r}: {row[j]!r} is not "
-                        "a number"
-                    ) from exc
+                        f"{path}, line {lineno}, column {names[field]!r}: {shown(row[j])} is "
+                        "not a number"
+                    ) from None
         return cls(*(values[f] for f in CSV_COLUMNS))
 
     def to_csv(self, path: str | Path) -> Path:
@@ -209,6 +214,32 @@ class CalibrationData:
             for row in zip(*cols, strict=True):
                 w.writerow([repr(v) for v in row])
         return path
+
+
+#: Limits of a calibration CSV (assumed: 10 kHz for 100 s of a few columns is ~60 MB)
+MAX_CSV_BYTES = 256 * 2**20
+MAX_CSV_ROWS = 2_000_000
+
+
+def _read_text(path: Path) -> str:
+    """A CSV file's text, refusing what is not a regular file (a pipe or a device could be
+    endless), larger than :data:`MAX_CSV_BYTES`, or not text."""
+    try:
+        if not path.is_file():
+            raise ParameterError(f"{path}: not a regular file")
+        with path.open("rb") as fh:
+            raw = fh.read(MAX_CSV_BYTES + 1)
+    except OSError as e:
+        raise ParameterError(f"{path}: cannot read: {e.strerror or e}") from None
+    if len(raw) > MAX_CSV_BYTES:
+        raise ParameterError(f"{path}: larger than {MAX_CSV_BYTES} bytes, not a calibration "
+                             "CSV")  # fmt: skip
+    if b"\0" in raw:
+        raise ParameterError(f"{path}: binary data (NUL bytes), not a CSV text file")
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise ParameterError(f"{path}: not UTF-8 text (byte {e.start}), not a CSV file") from None
 
 
 @dataclasses.dataclass(frozen=True)

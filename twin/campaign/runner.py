@@ -14,10 +14,13 @@ diverged run, an exception or a lost worker) is recorded as failed; the campaign
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import logging
 import os
 import shutil
 import socket
+import sys
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -35,8 +38,17 @@ from twin.campaign.table import (
     write_json,
     write_table,
 )
+from twin.core.signals import deferred_signals, interrupt_on_signals
+from twin.io.rundir import lock_dir, release_space, reserve_space, unlock_dir
 
-__all__ = ["CampaignRun", "Progress", "run_campaign", "run_case", "write_manifest"]
+__all__ = [
+    "CampaignRun",
+    "Progress",
+    "run_campaign",
+    "run_case",
+    "scheduler_security",
+    "write_manifest",
+]
 
 
 def _one_line(text: str) -> str:
@@ -68,10 +80,13 @@ def run_case(task: dict[str, Any]) -> dict[str, Any]:
     from twin.experiments import create_experiment
 
     cdir = Path(task["case_dir"])
-    if cdir.exists():
-        shutil.rmtree(cdir)  # leftovers of an interrupted or failed attempt
-    cdir.mkdir(parents=True)
     t0 = time.perf_counter()
+    try:
+        if cdir.exists():
+            shutil.rmtree(cdir)  # leftovers of an interrupted or failed attempt
+        cdir.mkdir(parents=True)
+    except OSError as e:
+        return _record(task, "failed", f"case directory: {e.strerror or e}", 0.0)
     status, error = "completed", ""
     try:
         sc = load_scenario(task["scenario"], dict(task["overrides"]))
@@ -87,10 +102,25 @@ def run_case(task: dict[str, Any]) -> dict[str, Any]:
         status, error = "error", f"{type(e).__name__}: {e}"
     except Exception as e:  # a failing case must never stop the campaign
         status, error = "error", f"{type(e).__name__}: {e}"
-        (cdir / "traceback.txt").write_text(traceback.format_exc())
+        with contextlib.suppress(OSError):
+            (cdir / "traceback.txt").write_text(traceback.format_exc())
     rec = _record(task, status, error, time.perf_counter() - t0)
-    write_json(cdir / CASE_FILE, rec)
+    if _no_space(rec):
+        # not the case's fault: no record, so that it runs again on resume
+        rec["record_error"] = "not recorded (the disk filled): runs again on resume"
+        return rec
+    try:
+        write_json(cdir / CASE_FILE, rec)
+    except OSError as e:
+        # no record on disk: the case stays pending and runs again on resume
+        rec["record_error"] = f"{CASE_FILE} not written: {e.strerror or e}"
+        if e.errno == errno.ENOSPC and "no space" not in rec["error"]:
+            rec["status"], rec["error"] = "failed", f"failed: no space left on device ({CASE_FILE})"
     return rec
+
+
+def _no_space(rec: dict[str, Any]) -> bool:
+    return "no space left on device" in str(rec.get("error", "")).lower()
 
 
 @dataclass
@@ -111,6 +141,11 @@ class CampaignRun:
     wall_s: float = 0.0
     workers: int = 0
     interrupted: bool = False
+    signal_name: str = ""  # SIGINT or SIGTERM when interrupted
+    #: why the campaign stopped before its end (e.g. the disk filled), "" if it did not
+    stopped: str = ""
+    #: the table could not be written (a full disk): why
+    table_error: str = ""
 
     @property
     def cases_per_minute(self) -> float:
@@ -225,14 +260,62 @@ def _task(campaign: Campaign, case: Case, out: Path) -> dict[str, Any]:
     }
 
 
-def _client(workers: int | None, scheduler: str | None):
-    """A dask client on a new local cluster (loopback only) or on the given scheduler."""
+def scheduler_security(scheduler: str, *, tls_ca_file: str | None = None,
+                       tls_cert: str | None = None, tls_key: str | None = None,
+                       insecure: bool = False):  # fmt: skip
+    """The :class:`distributed.security.Security` for an existing scheduler: ``tls://`` with the
+    user's CA file, client certificate and key; ``tcp://`` only when ``insecure`` (anyone who
+    reaches such a scheduler runs code in its workers; a warning is printed). Returns None for
+    plain TCP."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    try:
+        scheme, loc = parse_address(scheduler)
+        parse_host_port(loc)
+    except ValueError as e:
+        raise CampaignError(
+            f"--scheduler {scheduler!r}: not an address like tls://HOST:PORT ({e})"
+        ) from None
+    given = {"--tls-ca-file": tls_ca_file, "--tls-cert": tls_cert, "--tls-key": tls_key}
+    if scheme == "tcp":
+        if not insecure:
+            raise CampaignError(
+                f"--scheduler {scheduler!r}: plain TCP has no authentication (anyone who reaches "
+                "the scheduler runs code in its workers); use tls:// with --tls-ca-file, "
+                "--tls-cert and --tls-key, or --insecure to accept that"
+            )
+        if any(given.values()):
+            raise CampaignError(f"--scheduler {scheduler!r}: TLS options with a tcp:// address")
+        print(f"warning: --insecure: {scheduler} is plain TCP without authentication",
+              file=sys.stderr)  # fmt: skip
+        return None
+    if scheme != "tls":
+        raise CampaignError(f"--scheduler {scheduler!r}: scheme {scheme!r}; tls:// (or tcp:// "
+                            "with --insecure)")  # fmt: skip
+    missing = [k for k, v in given.items() if not v]
+    if missing:
+        raise CampaignError(f"--scheduler {scheduler!r}: a tls:// scheduler needs "
+                            f"{', '.join(missing)}")  # fmt: skip
+    for k, v in given.items():
+        if not Path(v).is_file():
+            raise CampaignError(f"{k} {v!r}: no such file")
+    from distributed.security import Security
+
+    return Security(tls_ca_file=tls_ca_file, tls_client_cert=tls_cert, tls_client_key=tls_key,
+                    require_encryption=True)  # fmt: skip
+
+
+def _client(workers: int | None, scheduler: str | None, security: Any = None):
+    """A dask client on a new local cluster (loopback only, TLS with credentials made for this
+    campaign: a process without them is refused) or on the given scheduler."""
+    import dask
     from distributed import Client, LocalCluster
+    from distributed.security import Security
 
     if scheduler:
         try:
-            client = Client(scheduler, timeout="10s")
-        except (OSError, TimeoutError, ValueError) as e:
+            client = Client(scheduler, timeout="10s", security=security)
+        except (OSError, TimeoutError, ValueError, TypeError, AssertionError) as e:
             raise CampaignError(f"--scheduler {scheduler!r}: cannot connect ({e})") from None
         try:
             client.wait_for_workers(1, timeout=60)
@@ -243,19 +326,26 @@ def _client(workers: int | None, scheduler: str | None):
     n = workers if workers is not None else (os.cpu_count() or 1)
     if n < 1:
         raise CampaignError(f"--workers = {n}: must be >= 1")
-    cluster = LocalCluster(
-        n_workers=n,
-        threads_per_worker=1,  # the twin's loop is single-threaded: one case per core
-        processes=True,
-        host="127.0.0.1",
-        scheduler_port=0,
-        # the scheduler's and workers' HTTP servers (health, metrics; the dashboard needs
-        # bokeh) on loopback and a free port: None would mean the fixed port 8787
-        dashboard_address="127.0.0.1:0",
-        worker_dashboard_address="127.0.0.1:0",
-        silence_logs=logging.WARNING,
-    )
-    client = Client(cluster)
+    # certificates and keys made for this campaign, in memory only: the scheduler, nannies and
+    # workers accept only peers that present a certificate of this campaign's own CA
+    sec = Security.temporary()
+    # the HTTP servers serve nothing (no routes): they are not authenticated
+    with dask.config.set({"distributed.scheduler.http.routes": [],
+                          "distributed.worker.http.routes": []}):  # fmt: skip
+        cluster = LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,  # the twin's loop is single-threaded: one case per core
+            processes=True,
+            host="127.0.0.1",
+            scheduler_port=0,
+            # the scheduler's and workers' HTTP servers on loopback and a free port: None
+            # would mean the fixed port 8787
+            dashboard_address="127.0.0.1:0",
+            worker_dashboard_address="127.0.0.1:0",
+            silence_logs=logging.WARNING,
+            security=sec,
+        )
+    client = Client(cluster, security=sec)
     # Ctrl-C in a terminal reaches the whole process group: the driver alone handles it (it
     # cancels the cases and closes the cluster), the workers ignore it
     client.run(_ignore_sigint)
@@ -280,6 +370,10 @@ def run_campaign(
     scheduler: str | None = None,
     retry_failed: bool = False,
     progress: TextIO | None = None,
+    tls_ca_file: str | None = None,
+    tls_cert: str | None = None,
+    tls_key: str | None = None,
+    insecure: bool = False,
 ) -> CampaignRun:
     """Run the cases of a campaign that are not finished yet and write the campaign table.
 
@@ -292,7 +386,9 @@ def run_campaign(
     workers : int, optional
         Worker processes of the local cluster (default: one per core). Not with ``scheduler``.
     scheduler : str, optional
-        Address of a running ``dask.distributed`` scheduler (``tcp://host:port``).
+        Address of a running ``dask.distributed`` scheduler: ``tls://host:port`` with
+        ``tls_ca_file``, ``tls_cert`` and ``tls_key`` (PEM files), or ``tcp://host:port`` with
+        ``insecure``.
     retry_failed : bool
         Run again the cases recorded as failed (error, diverged, ...).
     progress : text stream, optional
@@ -302,26 +398,51 @@ def run_campaign(
     -------
     CampaignRun
         The cases run now, skipped and failed, the timings. On Ctrl-C the running cases are
-        cancelled, the table is written and ``interrupted`` is set (no exception).
+        cancelled, the table is written and ``interrupted`` is set (no exception); SIGTERM
+        does the same. A case that fails for a full disk stops the campaign cleanly: the
+        others are cancelled (they stay pending), the table is written in the room the
+        campaign held back from its start, and ``stopped`` says why.
     """
     if workers is not None and scheduler:
         raise CampaignError(
             "--workers sets the local cluster; with --scheduler the cluster's "
             "own workers run the cases"
         )
+    security = None
     if scheduler:
-        from distributed.comm.addressing import parse_address, parse_host_port
-
-        try:
-            parse_host_port(parse_address(scheduler)[1])
-        except ValueError as e:
-            raise CampaignError(
-                f"--scheduler {scheduler!r}: not an address like tcp://HOST:PORT ({e})"
-            ) from None
-    t_start = time.perf_counter()
+        security = scheduler_security(scheduler, tls_ca_file=tls_ca_file, tls_cert=tls_cert,
+                                      tls_key=tls_key, insecure=insecure)  # fmt: skip
+    elif tls_ca_file or tls_cert or tls_key or insecure:
+        raise CampaignError("TLS options and --insecure are for --scheduler; the local cluster "
+                            "makes its own credentials")  # fmt: skip
     out = Path(out_dir)
-    (out / "cases").mkdir(parents=True, exist_ok=True)
-    manifest = write_manifest(campaign, out)
+    fd = lock_dir(out, "campaign")
+    try:
+        with interrupt_on_signals():
+            return _run_locked(campaign, out, workers, scheduler, security, retry_failed,
+                               progress)  # fmt: skip
+    finally:
+        release_space(out)
+        unlock_dir(fd)
+
+
+def _run_locked(
+    campaign: Campaign,
+    out: Path,
+    workers: int | None,
+    scheduler: str | None,
+    security: Any,
+    retry_failed: bool,
+    progress: TextIO | None,
+) -> CampaignRun:
+    t_start = time.perf_counter()
+    try:
+        (out / "cases").mkdir(parents=True, exist_ok=True)
+        # room for the table and the manifest when the disk fills (assumed: 1 kB a case)
+        reserve_space(out, (1 << 20) + 1024 * len(campaign.cases), "a campaign")
+        manifest = write_manifest(campaign, out)
+    except OSError as e:
+        raise CampaignError(f"{out}: cannot write: {e.strerror or e}") from None
     run = CampaignRun(out_dir=out, table_path=out / TABLE, total=len(campaign.cases))
     ids = {c.case_id for c in campaign.cases}
     run.stale_dirs = sorted(
@@ -341,13 +462,18 @@ def run_campaign(
             todo.append(case)
     bar = Progress(run.total, done, failed, len(todo), progress)
 
-    def finish(rec: dict[str, Any]) -> None:
+    def finish(rec: dict[str, Any]) -> bool:
+        """Count a case; False when the campaign must stop (the disk is full)."""
         if rec["status"] == "interrupted":
-            return  # not recorded: pending, runs again on resume
+            return True  # not recorded: pending, runs again on resume
         run.executed.append(rec["case_id"])
         if rec["status"] != "completed":
             run.failed.append(rec["case_id"])
         bar.update(rec["status"])
+        if _no_space(rec):
+            run.stopped = f"no space left on device (case {rec['case_id']}: {rec['error']})"
+            return False
+        return True
 
     client = cluster = None
     futures: dict[Any, dict[str, Any]] = {}
@@ -359,17 +485,21 @@ def run_campaign(
                 # the scenario rejects this case's values: a failed case, nothing to run
                 cdir = Path(task["case_dir"])
                 shutil.rmtree(cdir, ignore_errors=True)
-                cdir.mkdir(parents=True)
                 rec = _record(task, "error", f"ScenarioError: {case.error}", 0.0)
-                write_json(cdir / CASE_FILE, rec)
-                finish(rec)
+                try:
+                    cdir.mkdir(parents=True)
+                    write_json(cdir / CASE_FILE, rec)
+                except OSError as e:
+                    rec["status"], rec["error"] = "failed", f"failed: {e.strerror or e} (case.json)"
+                if not finish(rec):
+                    break
             else:
                 remote.append(task)
-        if remote:
+        if remote and not run.stopped:
             from distributed import as_completed
 
             t0 = time.perf_counter()
-            client, cluster = _client(workers, scheduler)
+            client, cluster = _client(workers, scheduler, security)
             run.workers = len(client.scheduler_info(n_workers=-1)["workers"])
             run.startup_s = time.perf_counter() - t0
             bar.t0 = time.perf_counter()
@@ -392,25 +522,37 @@ def run_campaign(
                 except Exception as e:  # lost worker, cancelled, unpicklable result
                     rec = _record(task, "error", f"worker failed: {type(e).__name__}: {e}", 0.0)
                     cdir = Path(task["case_dir"])
-                    cdir.mkdir(parents=True, exist_ok=True)
-                    write_json(cdir / CASE_FILE, rec)
-                finish(rec)
+                    try:
+                        cdir.mkdir(parents=True, exist_ok=True)
+                        write_json(cdir / CASE_FILE, rec)
+                    except OSError as e2:
+                        rec["status"] = "failed"
+                        rec["error"] = f"failed: {e2.strerror or e2} ({CASE_FILE})"
+                if not finish(rec):
+                    client.cancel([f for f in futures if not f.done()])
+                    break
             run.cases_s = time.perf_counter() - t1
         bar.update(final=True)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as e:
         run.interrupted = True
+        run.signal_name = getattr(e, "signal_name", "SIGINT")
         if progress is not None:
             progress.write("\n")
     finally:
-        if client is not None:
-            if run.interrupted:
-                client.cancel(list(futures))
-            client.close()
-        if cluster is not None:
-            cluster.close()
-        rows = build_table(manifest, out)
-        write_table(rows, run.table_path)
-        run.wall_s = time.perf_counter() - t_start
+        with deferred_signals():  # the cluster closes and the table is written, whatever comes
+            if client is not None:
+                if run.interrupted:
+                    client.cancel(list(futures))
+                client.close()
+            if cluster is not None:
+                cluster.close()
+            release_space(out)
+            rows = build_table(manifest, out)
+            try:
+                write_table(rows, run.table_path)
+            except OSError as e:
+                run.table_error = f"{run.table_path} not written: {e.strerror or e}"
+            run.wall_s = time.perf_counter() - t_start
     ok = [r for r in rows if r["status"] == "completed"]
     run.missing_metrics = [m for m in campaign.metrics if ok and all(r[m] is None for r in ok)]
     return run

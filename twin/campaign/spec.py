@@ -50,7 +50,7 @@ from scipy.special import ndtr, ndtri
 
 from twin.config import Scenario, load_scenario
 from twin.config.keys import scenario_keys as config_keys
-from twin.core.errors import ScenarioError
+from twin.core.errors import ScenarioError, shown
 
 __all__ = [
     "DISTRIBUTIONS",
@@ -61,6 +61,12 @@ __all__ = [
     "load_campaign",
     "scenario_keys",
 ]
+
+
+#: Cases a campaign may have (assumed: ~1 s a case on two cores makes 10000 cases about 1.5 h;
+#: beyond that a campaign is a batch system's job). Checked before any case is built.
+MAX_CASES = 10_000
+MAX_FILE_BYTES = 1_000_000  # a campaign file is text of a few kB
 
 
 class CampaignError(ScenarioError):
@@ -208,7 +214,7 @@ def scenario_keys(sc: Scenario) -> dict[str, tuple[Any, str]]:
 
 
 def _fmt_value(v: Any, unit: str) -> str:
-    return f"{v!r}" + (f" {unit}" if unit not in ("", "1") else "")
+    return f"{shown(v)}" + (f" {unit}" if unit not in ("", "1") else "")
 
 
 def _flatten(table: dict[str, Any], prefix: str, stop) -> dict[str, Any]:
@@ -235,7 +241,7 @@ def _number(where: str, name: str, v: Any, unit: str) -> float:
 
 def _distribution(key: str, spec: Any, unit: str, where: str) -> Distribution:
     if not isinstance(spec, dict):
-        raise CampaignError(f"{where} = {spec!r}: must be a table with a 'distribution'")
+        raise CampaignError(f"{where} = {shown(spec)}: must be a table with a 'distribution'")
     kind = spec.get("distribution")
     if kind not in DISTRIBUTIONS:
         raise CampaignError(
@@ -325,12 +331,22 @@ def load_campaign(path: str | Path) -> Campaign:
     """
     path = Path(path)
     if not path.is_file():
-        raise CampaignError(f"campaign file {str(path)!r} does not exist")
-    text = path.read_text()
+        raise CampaignError(f"campaign file {shown(str(path))} does not exist")
     try:
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise CampaignError(f"{path.name}: {size} bytes, a campaign file is at most "
+                                f"{MAX_FILE_BYTES}")  # fmt: skip
+        text = path.read_text()
         data = tomllib.loads(text)
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
         raise CampaignError(f"{path.name}: not valid TOML: {e}") from None
+    except RecursionError:
+        raise CampaignError(f"{path.name}: nested too deeply") from None
+    except ValueError as e:  # an integer beyond Python's 4300-digit limit
+        raise CampaignError(f"{path.name}: not a usable TOML value: {e}") from None
+    except OSError as e:
+        raise CampaignError(f"{path}: cannot read: {e.strerror or e}") from None
     for k in data:
         if k not in _TOP_KEYS:
             raise CampaignError(
@@ -350,22 +366,22 @@ def load_campaign(path: str | Path) -> Campaign:
     name, desc, scen = head["name"], head.get("description", ""), head["scenario"]
     for k, v in (("name", name), ("description", desc), ("scenario", scen)):
         if not isinstance(v, str) or (k != "description" and not v):
-            raise CampaignError(f"campaign.{k} = {v!r}: must be a non-empty string")
-    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
+            raise CampaignError(f"campaign.{k} = {shown(v)}: must be a non-empty string")
+    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}", name):
         raise CampaignError(
             f"campaign.name = {name!r}: letters, digits, '_', '.' and '-' only (it names the "
             "campaign directory)"
         )
     seed = head.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise CampaignError(f"campaign.seed = {seed!r}: must be an integer >= 0")
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= 2**63 - 1:
+        raise CampaignError(f"campaign.seed = {shown(seed)}: must be an integer in [0, 2**63)")
     metrics = head["metrics"]
     if (
         not isinstance(metrics, list)
         or not metrics
         or not all(isinstance(m, str) and m for m in metrics)
     ):
-        raise CampaignError(f"campaign.metrics = {metrics!r}: must be a list of dotted paths")
+        raise CampaignError(f"campaign.metrics = {shown(metrics)}: must be a list of dotted paths")
     clash = [m for m in metrics if m in RESERVED_COLUMNS]
     if clash:
         raise CampaignError(
@@ -373,11 +389,11 @@ def load_campaign(path: str | Path) -> Campaign:
             "into summary.json such as 'metrics.rms_force_error_n'"
         )
     if len(set(metrics)) != len(metrics):
-        raise CampaignError(f"campaign.metrics = {metrics!r}: a metric is listed twice")
+        raise CampaignError(f"campaign.metrics = {shown(metrics)}: a metric is listed twice")
     smaller = head.get("smaller_is_worse", [])
     if not isinstance(smaller, list) or any(m not in metrics for m in smaller):
         raise CampaignError(
-            f"campaign.smaller_is_worse = {smaller!r}: must list metrics of campaign.metrics"
+            f"campaign.smaller_is_worse = {shown(smaller)}: must list metrics of campaign.metrics"
         )
 
     scen_path = Path(scen)
@@ -426,13 +442,21 @@ def load_campaign(path: str | Path) -> Campaign:
                 )
             values = spec["values"]
         if not isinstance(values, list) or not values:
-            raise CampaignError(f"{where} = {values!r}: must be a non-empty list of values")
+            raise CampaignError(f"{where} = {shown(values)}: must be a non-empty list of values")
         grid[key] = [_jsonable(v) for v in values]
     samples = head.get("samples", 1 if not mc_raw else None)
     if mc_raw and samples is None:
         raise CampaignError("campaign.samples: Monte Carlo needs the number of draws")
     if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-        raise CampaignError(f"campaign.samples = {samples!r}: must be an integer >= 1")
+        raise CampaignError(f"campaign.samples = {shown(samples)}: must be an integer >= 1")
+    n_cases = samples * math.prod(len(v) for v in grid.values())
+    if n_cases > MAX_CASES:
+        factors = [f"{len(v)} {k}" for k, v in grid.items()]
+        factors += [f"{samples} samples"] if mc_raw else []
+        raise CampaignError(
+            f"{path.name}: {n_cases} cases ({' x '.join(factors)}), at most {MAX_CASES}: "
+            "split the campaign"
+        )
     if samples != 1 and not mc_raw:
         raise CampaignError(f"campaign.samples = {samples!r}: there is no [montecarlo] table")
     mc = {

@@ -10,7 +10,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from twin.io.results import Results, load_results, read_summary
+from twin.core.errors import TwinError
+from twin.io.results import Results, load_results
+from twin.io.summary import read_run_summary
 
 __all__ = ["plot_run"]
 
@@ -37,10 +39,13 @@ def plot_mission(run_dir: Path) -> list[Path]:
     from twin.config.parts import RIGS
 
     res = load_results(run_dir)
-    summ = read_summary(run_dir)
+    summ = read_run_summary(run_dir)
     t = res.time
     paths = []
-    rig = RIGS[summ.get("scenario_parameters", {}).get("station", "iron_bird")]
+    station = summ.get("scenario_parameters", {}).get("station", "iron_bird")
+    if station not in RIGS:
+        raise TwinError(f"{run_dir}: station {station!r} of its summary is not a rig")
+    rig = RIGS[station]
     for rs in rig.stations:
         prefix, part, surf = rs.name, rs.part, rs.surface
         fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True, constrained_layout=True)
@@ -89,7 +94,7 @@ def plot_stick(run_dir: Path) -> Path:
     """Control loader: stick against model, pilot force, current, and the phase portrait
     (stick rate against angle, [CL] Figures 4 to 11)."""
     res = load_results(run_dir)
-    summ = read_summary(run_dir)
+    summ = read_run_summary(run_dir)
     t = res.time
     fig = plt.figure(figsize=(12, 8), constrained_layout=True)
     gs = fig.add_gridspec(3, 2)
@@ -128,7 +133,7 @@ def plot_run(run_dir: str | Path, out: str | Path | None = None) -> Path:
     """Key channels of a run: force reference and measured force, valve command and spool,
     chamber pressures, rod motion. Returns the PNG path (default ``run_dir/<scenario>.png``)."""
     run_dir = Path(run_dir)
-    summ = read_summary(run_dir)
+    summ = read_run_summary(run_dir)
     own = _PLOTS.get(summ.get("scenario_parameters", {}).get("kind", ""))
     if own is not None:
         return own(run_dir)
