@@ -149,7 +149,7 @@ def test_distribution_statistics(dist, check):
             r"campaign\.scenario = 'no-such-scenario': unknown scenario",
         ),
         (("samples = 12", "samples = 0"), r"campaign\.samples = 0: must be an integer >= 1"),
-        (("seed = 7", "seed = -1"), r"campaign\.seed = -1: must be an integer >= 0"),
+        (("seed = 7", "seed = -1"), r"campaign\.seed = -1: must be an integer in \[0, 2\*\*63\)"),
         (
             ('"metrics.steps.0.overshoot_pct"]', '"metrics.rms_force_error_n"]'),
             r"a metric is listed twice",
@@ -210,7 +210,7 @@ def test_cli_bad_campaign_exits_2_before_any_case(write_campaign, tmp_path, caps
 def test_bad_scheduler_address_before_any_case(write_campaign, tmp_path):
     camp = load_campaign(write_campaign(BASE))
     out = tmp_path / "out"
-    with pytest.raises(CampaignError, match=r"--scheduler 'nonsense': not an address like tcp"):
+    with pytest.raises(CampaignError, match=r"--scheduler 'nonsense': not an address like tls"):
         run_campaign(camp, out, scheduler="nonsense")
     with pytest.raises(CampaignError, match=r"--workers sets the local cluster"):
         run_campaign(camp, out, scheduler="tcp://127.0.0.1:8786", workers=2)

@@ -172,28 +172,38 @@ def test_table_holds_parameters_status_and_the_summary_metrics(resumed):
     assert max(rise[1.6e9]) < min(rise[1.2e9])
 
 
-def test_scheduler_on_loopback_gives_identical_metrics(resumed, tmp_path):
+def _pem_files(tmp_path: Path) -> tuple[str, str, str]:
+    """A CA, certificate and key for a TLS scheduler, its workers and its client (PEM files)."""
+    from distributed.security import Security
+
+    sec = Security.temporary()
+    files = []
+    for name, text in (("ca.pem", sec.tls_ca_file), ("cert.pem", sec.tls_scheduler_cert),
+                       ("key.pem", sec.tls_scheduler_key)):  # fmt: skip
+        (tmp_path / name).write_text(text)
+        (tmp_path / name).chmod(0o600)
+        files.append(str(tmp_path / name))
+    return files[0], files[1], files[2]
+
+
+def test_tls_scheduler_on_loopback_gives_identical_metrics(resumed, tmp_path):
+    """An existing scheduler and its workers with the user's certificates (tls://): the same
+    metrics as the local cluster; a client without the certificates is refused."""
     from distributed import Client
+    from distributed.security import Security
 
     camp, _, _, local, _ = resumed
+    ca, cert, key = _pem_files(tmp_path)
+    tls = ["--tls-ca-file", ca, "--tls-cert", cert, "--tls-key", key]
     sf = tmp_path / "scheduler.json"
     sched = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "distributed.cli.dask_scheduler",
-            "--host",
-            "127.0.0.1",
-            "--port",
-            "0",
-            "--no-dashboard",
-            "--scheduler-file",
-            str(sf),
-        ],
+        [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+         "--port", "0", "--protocol", "tls", "--no-dashboard", "--scheduler-file", str(sf),
+         *tls],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
         start_new_session=True,
-    )
+    )  # fmt: skip
     workers = None
     try:
         t0 = time.monotonic()
@@ -202,30 +212,24 @@ def test_scheduler_on_loopback_gives_identical_metrics(resumed, tmp_path):
             time.sleep(0.05)
         time.sleep(0.1)  # the file is written whole, but give it the moment
         address = json.loads(sf.read_text())["address"]
-        assert address.startswith("tcp://127.0.0.1:")
+        assert address.startswith("tls://127.0.0.1:")
         workers = subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "distributed.cli.dask_worker",
-                "--scheduler-file",
-                str(sf),
-                "--nworkers",
-                "2",
-                "--nthreads",
-                "1",
-                "--host",
-                "127.0.0.1",
-                "--no-dashboard",
-            ],
+            [sys.executable, "-m", "distributed.cli.dask_worker", "--scheduler-file", str(sf),
+             "--nworkers", "2", "--nthreads", "1", "--host", "127.0.0.1", "--no-dashboard",
+             *tls],
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
             start_new_session=True,
-        )
-        with Client(address, timeout="20s") as c:
+        )  # fmt: skip
+        sec = Security(tls_ca_file=ca, tls_client_cert=cert, tls_client_key=key,
+                       require_encryption=True)  # fmt: skip
+        with Client(address, timeout="20s", security=sec) as c:
             c.wait_for_workers(2, timeout=120)
-            assert all(w.startswith("tcp://127.0.0.1:") for w in c.scheduler_info()["workers"])
-        run = run_campaign(camp, tmp_path / "out", scheduler=address)
+            assert all(w.startswith("tls://127.0.0.1:") for w in c.scheduler_info()["workers"])
+        with pytest.raises(Exception):  # noqa: B017 (how it is refused is Dask's business)
+            Client(address, timeout="5s")
+        run = run_campaign(camp, tmp_path / "out", scheduler=address, tls_ca_file=ca,
+                           tls_cert=cert, tls_key=key)  # fmt: skip
     finally:
         if workers is not None:
             _stop_group(workers)
