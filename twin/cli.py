@@ -1,19 +1,59 @@
-"""The ``twin`` command line: list and run scenarios, plot results.
+"""The ``twin`` command line: list and run scenarios, plot, replay and export results.
 
 Errors a user can cause (bad scenario, bad override) print one line and exit with status 2;
 a run that diverges prints what went unstable and when, keeps its results and exits with 3.
+What the commands report goes through :mod:`logging` (logger ``twin``): ``-q`` keeps warnings
+and errors only, ``-v`` adds the timings of each stage. A run or replay that takes more than two
+seconds draws a progress bar on a terminal (stderr), never in a pipe or a log.
 """
 
 from __future__ import annotations
 
 import argparse
+import logging
 import os
 import sys
+import time
 from pathlib import Path
 
 from twin.core.errors import TwinError
 
-__all__ = ["main"]
+__all__ = ["build_parser", "format_summary", "main"]
+
+log = logging.getLogger("twin")
+
+
+class _Console(logging.Handler):
+    """Plain messages: info and debug to stdout, warnings and errors to stderr (the streams
+    looked up at each message, so redirections and test captures are followed)."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        stream = sys.stderr if record.levelno >= logging.WARNING else sys.stdout
+        try:
+            stream.write(self.format(record) + "\n")
+            stream.flush()
+        except BrokenPipeError:
+            raise
+        except Exception:  # never let a message end a command
+            self.handleError(record)
+
+
+def _setup_logging(verbosity: int) -> None:
+    """``verbosity`` -1 (``-q``): warnings and errors; 0: info; 1 (``-v``): debug."""
+    if not any(isinstance(h, _Console) for h in log.handlers):
+        h = _Console()
+        h.setFormatter(logging.Formatter("%(message)s"))
+        log.addHandler(h)
+        log.propagate = False
+    log.setLevel({-1: logging.WARNING, 0: logging.INFO}.get(verbosity, logging.DEBUG))
+
+
+def _out(msg: str = "") -> None:
+    log.info(msg)
+
+
+def _quiet() -> bool:
+    return not log.isEnabledFor(logging.INFO)
 
 
 def _fmt(v: object) -> str:
@@ -137,27 +177,42 @@ def _cmd_show(args: argparse.Namespace) -> int:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from twin.config import load_scenario
+    from twin.engine.run import Run
     from twin.experiments import create_experiment
+    from twin.io.progress import RunProgress
     from twin.viz.plots import plot_run
 
+    t0 = time.perf_counter()
     sc = load_scenario(args.scenario, args.set)
     out = Path(args.out) if args.out else Path("runs") / sc.name
+    log.debug(f"scenario   {sc.name} ({sc.kind}, stations {', '.join(sc.station_names)}) from "
+              f"{sc.source}, resolved in {time.perf_counter() - t0:.3g} s")  # fmt: skip
+    t1 = time.perf_counter()
     sim = create_experiment(sc)
+    log.debug(f"built      {type(sim).__name__} in {time.perf_counter() - t1:.3g} s")
     view = None
     if args.view:
         from twin.viz.meshcat_view import LiveView
 
         view = LiveView(sim.model, rate_hz=args.view_rate)
-        print(f"live view: {view.web_url}  (loopback only)", flush=True)
+        log.warning(f"live view: {view.web_url}  (loopback only)")
+    bar = None if _quiet() else RunProgress(sc.run.duration_s, desc=sc.name)
+    t2 = time.perf_counter()
     try:
-        outcome = sim.run(out, view=view)
+        outcome = Run(sim, view=view, progress=bar).run(out)
     finally:
+        if bar is not None:
+            bar.close()
         if view is not None:
-            print(f"live view: {view.updates} updates")
+            _out(f"live view: {view.updates} updates")
             view.close()
+    log.debug(f"ran        {time.perf_counter() - t2:.3g} s (compiled loop loaded or compiled, "
+              "stepping, results, summary)")  # fmt: skip
+    t3 = time.perf_counter()
     png = plot_run(out)
-    print(format_summary(outcome.summary))
-    print(f"\nresults    {out / 'results.h5'}\nsummary    {out / 'summary.json'}\nplot       {png}")
+    log.debug(f"plotted    in {time.perf_counter() - t3:.3g} s")
+    _out(format_summary(outcome.summary))
+    _out(f"\nresults    {out / 'results.h5'}\nsummary    {out / 'summary.json'}\nplot       {png}")
     if outcome.summary["status"] == "diverged":
         print(f"error: {outcome.summary['message']}", file=sys.stderr)
         return 3
@@ -168,25 +223,53 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
+    from twin.io.progress import run_bar
     from twin.viz.replay import export_html, render_mp4
 
     if not args.mp4 and not args.html:
         raise TwinError("replay: give --mp4 FILE and/or --html FILE")
     if args.mp4:
-        r = render_mp4(args.dir, args.mp4, width=args.width, height=args.height, fps=args.fps,
-                       camera=args.camera, slowdown=args.slowdown)  # fmt: skip
-        print(
-            f"mp4        {r['path']}: {r['frames']} frames, rendered at {r['render_fps']:.1f} fps"
-        )
+        bar = None
+        if not _quiet():
+            bar = run_bar(0, unit="frames", desc="replay")
+
+        def frames(k: int, n: int) -> None:
+            if bar is not None:
+                bar.total = n
+                bar.update(k - bar.n)
+
+        try:
+            r = render_mp4(args.dir, args.mp4, width=args.width, height=args.height,
+                           fps=args.fps, camera=args.camera, slowdown=args.slowdown,
+                           progress=frames)  # fmt: skip
+        finally:
+            if bar is not None:
+                bar.close()
+        _out(f"mp4        {r['path']}: {r['frames']} frames of {r['width']}x{r['height']} "
+             f"px, rendered at {r['render_fps']:.1f} fps")  # fmt: skip
     if args.html:
-        print(f"html       {export_html(args.dir, args.html, fps=args.fps)}")
+        _out(f"html       {export_html(args.dir, args.html, fps=args.fps)}")
     return 0
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
     from twin.viz.plots import plot_run
 
-    print(plot_run(args.dir, args.out))
+    _out(str(plot_run(args.dir, args.out)))
+    return 0
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from twin.io.export import export_results
+    from twin.io.results import load_results
+
+    fmt, path = next((f, getattr(args, f)) for f in ("csv", "mat", "netcdf") if getattr(args, f))
+    channels = [c for item in args.channels or [] for c in item.split(",") if c]
+    res = load_results(args.dir, lazy=True)
+    res.select(channels, args.station)  # unknown names: one line, before any file is made
+    p = export_results(res, fmt, path, channels, args.station)
+    n = len(res.select(channels, args.station))
+    _out(f"{fmt:<10} {p}: time and {n} channels, {len(res.time)} rows")
     return 0
 
 
@@ -206,23 +289,43 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
         data = CalibrationData.from_csv(src)
     else:
         raise TwinError(f"source {str(src)!r}: must be a results directory or a .csv file")
-    start = {k: float(v) for k, v in parse_overrides(args.start).items()}
+    start = {}
+    for k, v in parse_overrides(args.start).items():
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise TwinError(f"--start {k}={v!r}: must be a number (in the parameter's SI unit)")
+        start[k] = float(v)
     res = calibrate_dut(args.model, data, start=start, method=args.method,
                         rng=np.random.default_rng(args.seed), max_evals=args.max_evals)  # fmt: skip
     out = Path(args.out) if args.out else (src if src.is_dir() else src.parent)
     out.mkdir(parents=True, exist_ok=True)
     (out / "calibration.json").write_text(json.dumps(res.to_dict(), indent=2, default=float))
     png = res.plot(out / "calibration.png")
-    print(f"calibration of the {args.model.upper()} model by {res.method}: {res.nfev} simulations")
-    print(f"{'parameter':<26} {'initial':>12} {'fitted':>12}  unit")
+    _out(f"calibration of the {args.model.upper()} model by {res.method}: {res.nfev} simulations")
+    if res.success:
+        _out(f"optimiser  converged ({res.message})")
+    elif res.nfev >= args.max_evals:
+        log.warning(f"optimiser  stopped on its budget of --max-evals {args.max_evals} "
+                    f"simulations before converging ({res.message})")  # fmt: skip
+    else:
+        log.warning(f"optimiser  did not converge ({res.message})")
+    bounds = res.at_bounds()
+    specs = {s.name: s for s in res.specs}
+    _out(f"{'parameter':<26} {'initial':>12} {'fitted':>12} {'lower':>12} {'upper':>12}  unit")
     units = {s.name: s.unit for s in DEFAULT_SPECS[args.model]}
     for k, v in res.params.items():
-        print(f"{k:<26} {res.initial_params[k]:12.5g} {v:12.5g}  {units.get(k, '')}")
-    print(
+        mark = f"  AT {bounds[k].upper()} BOUND" if k in bounds else ""
+        _out(f"{k:<26} {res.initial_params[k]:12.5g} {v:12.5g} {specs[k].lower:12.5g} "
+             f"{specs[k].upper:12.5g}  {units.get(k, '')}{mark}")  # fmt: skip
+    if bounds:
+        log.warning(f"at bounds  {', '.join(f'{k} ({b})' for k, b in bounds.items())}: not "
+                    "identified by this record, or the search range is too narrow")  # fmt: skip
+    else:
+        _out("at bounds  none")
+    _out(
         f"RMS position error: initial {res.initial_rms_error_m:.4g} m -> fitted "
         f"{res.rms_error_m:.4g} m (peak residual {np.max(np.abs(res.residual_m)):.4g} m)"
     )
-    print(f"\nresult     {out / 'calibration.json'}\nplot       {png}")
+    _out(f"\nresult     {out / 'calibration.json'}\nplot       {png}")
     return 0
 
 
@@ -249,15 +352,15 @@ def _cmd_analyze_linear(args: argparse.Namespace) -> int:
     op = operating_point(p, args.load_pressure, args.speed)
     mech = station_mechanics(sc)
     kp = sc.controller.proportional_gain_1_n
-    print(
+    _out(
         f"station {sc.station} (scenario {sc.name}), operating point P_L = "
         f"{args.load_pressure:g} Pa, v = {args.speed:g} m/s"
     )
-    print(
+    _out(
         f"  spool {op.spool:.4g}, K_q {op.kq_m3_s:.4g} m^3/s, K_c {op.kc_m3_s_pa:.4g} "
         f"m^3/(s Pa), K_v {op.kv_n:.4g} N, w_s {op.ws_rad_s:.4g} rad/s, V {op.volume_m3:.4g} m^3"
     )
-    print(
+    _out(
         f"\n{'model':<8} {'gain [1/N]':>11} {'GM [dB]':>8} {'f_pc [Hz]':>9} {'PM [deg]':>9} "
         f"{'f_gc [Hz]':>9} {'BW [Hz]':>8}"
     )
@@ -269,7 +372,7 @@ def _cmd_analyze_linear(args: argparse.Namespace) -> int:
                          ("design", design_gain(sc, load_pressure_pa=args.load_pressure,
                                                 piston_speed_m_s=args.speed, model=model,
                                                 phase_margin_deg=args.phase_margin))):  # fmt: skip
-            print(
+            _out(
                 f"{model + ' ' + label:<8} {m.gain_1_n:11.4g} {m.gain_margin_db:8.2f} "
                 f"{m.phase_crossover_hz:9.1f} {m.phase_margin_deg:9.2f} "
                 f"{m.gain_crossover_hz:9.1f} {m.bandwidth_hz:8.1f}"
@@ -278,7 +381,7 @@ def _cmd_analyze_linear(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("runs") / f"linear-{sc.name}.png"
     out.parent.mkdir(parents=True, exist_ok=True)
     bode_figure(curves, out, title=f"open loop L = K_p F/u, {sc.station}")
-    print(f"\nBode plot  {out}")
+    _out(f"\nBode plot  {out}")
     return 0
 
 
@@ -305,10 +408,10 @@ def _cmd_analyze_sweep(args: argparse.Namespace) -> int:
                for m in ("al", "twin")}  # fmt: skip
         at = disturbance_response(sc.hydraulics, freqs, kp, mech=mech)
         what = "closed-loop disturbance F/v [N s/m]"
-    print(f"{args.scenario}: {what}, nonlinear twin (stepped sine) against the twin's linear model")
-    print(f"{'f [Hz]':>8} {'|G| [dB]':>9} {'phase':>8} {'d|G| [dB]':>9} {'dphase':>8}")
+    _out(f"{args.scenario}: {what}, nonlinear twin (stepped sine) against the twin's linear model")
+    _out(f"{'f [Hz]':>8} {'|G| [dB]':>9} {'phase':>8} {'d|G| [dB]':>9} {'dphase':>8}")
     for f, g, lv in zip(freqs, r.response, at, strict=True):
-        print(
+        _out(
             f"{f:8.1f} {20 * np.log10(abs(g)):9.2f} {np.degrees(np.angle(g)):8.2f} "
             f"{20 * np.log10(abs(g) / abs(lv)):9.2f} {np.degrees(np.angle(g / lv)):8.2f}"
         )
@@ -317,7 +420,7 @@ def _cmd_analyze_sweep(args: argparse.Namespace) -> int:
     bode_figure([(f"linear, {m} model", F_HZ, v) for m, v in lin.items()], out,
                 title=f"{sc.name}: {what}",
                 points=[("nonlinear twin (stepped sine)", freqs, r.response)])  # fmt: skip
-    print(f"\nBode plot  {out}")
+    _out(f"\nBode plot  {out}")
     return 0
 
 
@@ -327,34 +430,34 @@ def _cmd_campaign_run(args: argparse.Namespace) -> int:
     camp = load_campaign(args.file)
     out = Path(args.out) if args.out else Path("runs") / f"campaign-{camp.name}"
     n_failed = sum(bool(c.error) for c in camp.cases)
-    print(f"campaign   {camp.name}: {len(camp.cases)} cases of {camp.scenario} over "
+    _out(f"campaign   {camp.name}: {len(camp.cases)} cases of {camp.scenario} over "
           f"{', '.join(camp.swept)}" + (f" ({n_failed} rejected by the scenario)" if n_failed
                                           else ""))  # fmt: skip
     if args.dry_run:
         for c in camp.cases:
             vals = ", ".join(f"{k}={v!r}" for k, v in c.params.items())
-            print(f"{c.case_id}  {vals}" + (f"  [error: {c.error}]" if c.error else ""))
+            _out(f"{c.case_id}  {vals}" + (f"  [error: {c.error}]" if c.error else ""))
         return 0
     r = run_campaign(camp, out, workers=args.workers, scheduler=args.scheduler,
                      retry_failed=args.retry_failed, progress=sys.stderr)  # fmt: skip
-    print(
+    _out(
         f"ran        {len(r.executed)} cases ({len(r.failed)} failed) on {r.workers} workers; "
         f"skipped {len(r.skipped_completed)} completed and {len(r.skipped_failed)} failed"
         + ("" if args.retry_failed or not r.skipped_failed else " (--retry-failed runs them)")
     )
     if r.executed and r.cases_s > 0:
-        print(f"time       {r.cases_s:.3g} s for the cases ({r.cases_per_minute:.0f} cases/min), "
+        _out(f"time       {r.cases_s:.3g} s for the cases ({r.cases_per_minute:.0f} cases/min), "
               f"{r.startup_s:.3g} s cluster start, {r.wall_s:.3g} s in all")  # fmt: skip
     if r.stale_dirs:
-        print(
+        _out(
             f"note       {len(r.stale_dirs)} case directories in {out / 'cases'} belong to no "
             "case of this campaign file (other parameters): left there, not in the table"
         )
     for m in r.missing_metrics:
-        print(f"warning: metric {m!r} is in no completed case's summary.json", file=sys.stderr)
-    print(f"table      {r.table_path}\nreport     twin campaign report {out}")
+        log.warning(f"warning: metric {m!r} is in no completed case's summary.json")
+    _out(f"table      {r.table_path}\nreport     twin campaign report {out}")
     if r.interrupted:
-        print("interrupted: run the same command again to resume", file=sys.stderr)
+        log.warning("interrupted: run the same command again to resume")
         return 130
     return 0
 
@@ -362,13 +465,36 @@ def _cmd_campaign_run(args: argparse.Namespace) -> int:
 def _cmd_campaign_report(args: argparse.Namespace) -> int:
     from twin.campaign import report_campaign
 
-    print(report_campaign(args.dir, top=args.top).text)
+    _out(report_campaign(args.dir, top=args.top).text)
     return 0
 
 
+def _verbosity_options() -> argparse.ArgumentParser:
+    """-q/-v, taken before or after the subcommand (``twin -q run ...``, ``twin run ... -q``)."""
+    common = argparse.ArgumentParser(add_help=False)
+    g = common.add_mutually_exclusive_group()
+    g.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS,
+                   help="warnings and errors only (no summary, no progress bar)")  # fmt: skip
+    g.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS,
+                   help="also the timings of each stage")  # fmt: skip
+    return common
+
+
+class _Sub:
+    """``add_subparsers`` whose parsers all take -q/-v."""
+
+    def __init__(self, sub, common) -> None:
+        self.sub, self.common = sub, common
+
+    def add_parser(self, name: str, **kw) -> argparse.ArgumentParser:
+        return self.sub.add_parser(name, parents=[self.common], **kw)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="twin", description="Iron Bird digital twin")
-    sub = ap.add_subparsers(dest="command", required=True)
+    common = _verbosity_options()
+    ap = argparse.ArgumentParser(prog="twin", description="Iron Bird digital twin",
+                                 parents=[common])  # fmt: skip
+    sub = _Sub(ap.add_subparsers(dest="command", required=True), common)
     p = sub.add_parser("list", help="list the scenarios")
     p.set_defaults(func=_cmd_list)
     p = sub.add_parser(
@@ -396,9 +522,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("dir")
     p.add_argument("--mp4", help="MP4 file to write")
     p.add_argument("--html", help="self-contained meshcat HTML animation to write")
-    p.add_argument("--width", type=int, default=640)
-    p.add_argument("--height", type=int, default=360)
-    p.add_argument("--fps", type=float, default=30.0)
+    p.add_argument("--width", type=int, default=960,
+                   help="width of the video [px]: the scene and the signal panel "
+                   "beside it")  # fmt: skip
+    p.add_argument("--height", type=int, default=540, help="height of the video [px]")
+    p.add_argument("--fps", type=float, default=30.0, help="frames per second of the video")
     p.add_argument("--camera", help="MJCF camera name (e.g. overview, side_view)")
     p.add_argument("--slowdown", type=float, default=1.0, help="2 = half speed")
     p.set_defaults(func=_cmd_replay)
@@ -420,7 +548,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="where calibration.json and calibration.png go")
     p.set_defaults(func=_cmd_calibrate)
     an = sub.add_parser("analyze", help="linear analysis and frequency response")
-    asub = an.add_subparsers(dest="analysis", required=True)
+    asub = _Sub(an.add_subparsers(dest="analysis", required=True), common)
     p = asub.add_parser("linear", help="linearised station: gains, margins, design, Bode PNG")
     p.add_argument("target", help="scenario name/path or station (e.g. ema_station)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
@@ -437,9 +565,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="Bode PNG path")
     p.set_defaults(func=_cmd_analyze_sweep)
     cp = sub.add_parser("campaign", help="parameter sweeps and Monte Carlo runs (Dask)")
-    csub = cp.add_subparsers(dest="campaign_command", required=True)
+    csub = _Sub(cp.add_subparsers(dest="campaign_command", required=True), common)
     p = csub.add_parser("run", help="run (or resume) the cases of a campaign file")
-    p.add_argument("file", help="campaign TOML file (see campaigns/)")
+    p.add_argument(
+        "file",
+        help="campaign TOML file, or the name of a shipped one "
+        "(ema-force-loop-tolerances, mission-flight-envelope)",
+    )
     p.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
     p.add_argument(
         "--scheduler",
@@ -456,13 +588,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_campaign_report)
     p = sub.add_parser("plot", help="plot a results directory")
     p.add_argument("dir")
-    p.add_argument("--out")
+    p.add_argument("--out", help="PNG of the run's main figure (default in DIR); the other "
+                   "figures of the run (a mission's stations) go beside it as "
+                   "OUT-NAME.png")  # fmt: skip
     p.set_defaults(func=_cmd_plot)
+    p = sub.add_parser("export", help="one run's channels as CSV, MATLAB .mat or netCDF")
+    p.add_argument("dir", help="results directory (or its results.h5)")
+    fmt = p.add_mutually_exclusive_group(required=True)
+    fmt.add_argument("--csv", metavar="FILE", help="CSV: time and channel columns 'KEY [UNIT]'")
+    fmt.add_argument("--mat", metavar="FILE", help="MATLAB .mat: time, one struct per station, "
+                     "units")  # fmt: skip
+    fmt.add_argument("--netcdf", metavar="FILE", help="netCDF-4: a group per station")
+    p.add_argument("--channels", nargs="+", metavar="NAME",
+                   help="channels to export (ema.force_meas, or force_meas with --station); "
+                   "default every channel")  # fmt: skip
+    p.add_argument("--station", help="only this station's channels (short names)")
+    p.set_defaults(func=_cmd_export)
     return ap
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    _setup_logging(-1 if getattr(args, "quiet", False) else int(getattr(args, "verbose", False)))
     try:
         return args.func(args)
     except TwinError as e:

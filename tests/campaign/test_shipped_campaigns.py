@@ -1,4 +1,5 @@
-"""Every campaign in campaigns/ loads, and its metrics exist in a real case's summary."""
+"""Every shipped campaign (twin/campaigns/) loads, and its metrics exist in a real case's
+summary."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from twin.campaign import load_campaign, metric_value, run_case
 from twin.campaign.runner import _task
 from twin.io.results import read_summary
 
-CAMPAIGNS = sorted((Path(__file__).resolve().parents[2] / "campaigns").glob("*.toml"))
+CAMPAIGNS = sorted((Path(__file__).resolve().parents[2] / "twin" / "campaigns").glob("*.toml"))
 # a short stand-in for the first case: long enough for every metric to exist (the mission's
 # stations are loaded from the 0.3 s settle on)
 SHORT_S = {"ema-force-loop-tolerances": 0.1, "mission-flight-envelope": 0.6}

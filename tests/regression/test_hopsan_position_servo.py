@@ -1,7 +1,7 @@
 """Peer cross-check: the twin's hydraulic components composed as Hopsan's *Position Servo*.
 
 Reference data: Hopsan's own run of its example model (HopsanCLI 2.24.0, which passes Hopsan's
-golden check to 5e-6), copied with its provenance to ``assets/peers/hopsan-position-servo/``.
+golden check to 5e-6), copied with its provenance to ``twin/data/peers/hopsan-position-servo/``.
 Parameters: ``position_servo.hmf`` ([HMF]), see ``twin/experiments/hopsan/case.py``.
 
 Criteria of the issue: position RMS difference < 1 % of the 0.5 m step over the 3 s; both peaks

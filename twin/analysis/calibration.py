@@ -353,6 +353,22 @@ class CalibrationResult:
     specs: tuple[ParameterSpec, ...]
     data: CalibrationData
 
+    def at_bounds(self, rel_tol: float = 1e-3) -> dict[str, str]:
+        """Fitted parameters within ``rel_tol`` of the search range from a bound, -> "lower"
+        or "upper" (the range measured in the search's own scale: log for ``log_scale``).
+        A parameter at a bound is not identified by the data, or its range is too narrow."""
+        out: dict[str, str] = {}
+        for s in self.specs:
+            v = self.params[s.name]
+            f = (math.log(v) if s.log_scale else v, math.log(s.lower) if s.log_scale else s.lower,
+                 math.log(s.upper) if s.log_scale else s.upper)  # fmt: skip
+            width = f[2] - f[1]
+            if f[0] - f[1] <= rel_tol * width:
+                out[s.name] = "lower"
+            elif f[2] - f[0] <= rel_tol * width:
+                out[s.name] = "upper"
+        return out
+
     def to_dict(self, include_arrays: bool = False) -> dict[str, Any]:
         """JSON-ready summary (plain floats, NaN written as None).
 
@@ -369,6 +385,7 @@ class CalibrationResult:
             "message": self.message,
             "nfev": int(self.nfev),
             "n_failed": int(self.n_failed),
+            "at_bounds": self.at_bounds(),
             "n_samples": self.data.n_samples,
             "rms_error_m": num(self.rms_error_m),
             "initial_rms_error_m": num(self.initial_rms_error_m),

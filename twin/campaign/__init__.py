@@ -9,7 +9,7 @@ case's ``summary.json``. :func:`run_campaign` runs the cases on a local cluster 
 Quick use::
 
     from twin.campaign import load_campaign, run_campaign, report_campaign
-    camp = load_campaign("campaigns/ema-force-loop-tolerances.toml")
+    camp = load_campaign("ema-force-loop-tolerances")  # shipped; or a path
     run = run_campaign(camp, "runs/campaign-ema", workers=2)
     report_campaign("runs/campaign-ema")
 """

@@ -35,8 +35,9 @@ from twin.campaign.table import (
     write_json,
     write_table,
 )
+from twin.io.progress import CaseProgress
 
-__all__ = ["CampaignRun", "Progress", "run_campaign", "run_case", "write_manifest"]
+__all__ = ["CampaignRun", "run_campaign", "run_case", "write_manifest"]
 
 
 def _one_line(text: str) -> str:
@@ -115,72 +116,6 @@ class CampaignRun:
     @property
     def cases_per_minute(self) -> float:
         return 60.0 * len(self.executed) / self.cases_s if self.cases_s > 0 else float("nan")
-
-
-def _hms(seconds: float) -> str:
-    s = max(0, round(seconds))
-    return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}"
-
-
-class Progress:
-    """A progress bar on one line: cases done, failed, rate and ETA.
-
-    On a terminal the line is redrawn in place; otherwise (logs, CI) a line is printed at most
-    every ``every_s`` seconds and at the end.
-    """
-
-    def __init__(
-        self,
-        total: int,
-        done: int,
-        failed: int,
-        todo: int,
-        stream: TextIO | None = None,
-        every_s: float = 5.0,
-    ) -> None:
-        self.total, self.done, self.failed, self.todo = total, done, failed, todo
-        self.ran = 0
-        self.stream = stream
-        self.tty = bool(stream is not None and getattr(stream, "isatty", lambda: False)())
-        self.every_s = every_s
-        self.t0 = time.perf_counter()
-        self._last = -1e9
-
-    def line(self) -> str:
-        n = self.done + self.failed
-        width = 24
-        fill = round(width * n / self.total) if self.total else width
-        elapsed = time.perf_counter() - self.t0
-        left = self.todo - self.ran
-        if not self.todo:
-            eta, rate = "0:00:00", "nothing to run"
-        elif self.ran:
-            eta = _hms(elapsed / self.ran * left)
-            rate = f"{60.0 * self.ran / elapsed:.0f} cases/min"
-        else:
-            eta, rate = "?", "starting"
-        return (
-            f"[{'#' * fill}{'-' * (width - fill)}] {n}/{self.total} cases: {self.done} done, "
-            f"{self.failed} failed; {rate}, ETA {eta}"
-        )
-
-    def update(self, status: str | None = None, *, final: bool = False) -> None:
-        if status is not None:
-            self.ran += 1
-            if status == "completed":
-                self.done += 1
-            else:
-                self.failed += 1
-        if self.stream is None:
-            return
-        now = time.perf_counter()
-        if self.tty:
-            self.stream.write("\r" + self.line() + ("\n" if final else ""))
-            self.stream.flush()
-        elif final or now - self._last >= self.every_s:
-            self.stream.write(self.line() + "\n")
-            self.stream.flush()
-            self._last = now
 
 
 def write_manifest(campaign: Campaign, out: Path) -> dict[str, Any]:
@@ -339,7 +274,7 @@ def run_campaign(
             failed += 1
         else:
             todo.append(case)
-    bar = Progress(run.total, done, failed, len(todo), progress)
+    bar = CaseProgress(run.total, done, failed, len(todo), progress)
 
     def finish(rec: dict[str, Any]) -> None:
         if rec["status"] == "interrupted":
@@ -372,7 +307,7 @@ def run_campaign(
             client, cluster = _client(workers, scheduler)
             run.workers = len(client.scheduler_info(n_workers=-1)["workers"])
             run.startup_s = time.perf_counter() - t0
-            bar.t0 = time.perf_counter()
+            bar.restart_clock()
             bar.update()
             for task in remote:
                 # earlier cases first (higher priority runs first); pure=False: never cached

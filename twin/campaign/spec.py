@@ -38,6 +38,7 @@ import hashlib
 import itertools
 import json
 import math
+import os
 import re
 import tomllib
 import zlib
@@ -51,6 +52,7 @@ from scipy.special import ndtr, ndtri
 from twin.config import Scenario, load_scenario
 from twin.config.keys import scenario_keys as config_keys
 from twin.core.errors import ScenarioError
+from twin.core.resources import shipped_path
 
 __all__ = [
     "DISTRIBUTIONS",
@@ -58,6 +60,8 @@ __all__ = [
     "CampaignError",
     "Case",
     "Distribution",
+    "find_campaign",
+    "list_campaigns",
     "load_campaign",
     "scenario_keys",
 ]
@@ -195,6 +199,42 @@ class Campaign:
         return [*self.swept, *self.links]
 
 
+# ------------------------------------------------------------------ finding campaign files
+
+
+def campaign_dirs() -> list[Path]:
+    """Folders searched for campaigns by name: ``$TWIN_CAMPAIGN_PATH`` (folders separated by
+    ``os.pathsep``), then the shipped ones (package data ``twin/campaigns/``)."""
+    dirs = [Path(p) for p in os.environ.get("TWIN_CAMPAIGN_PATH", "").split(os.pathsep) if p]
+    dirs.append(shipped_path("campaigns"))
+    return dirs
+
+
+def list_campaigns() -> dict[str, Path]:
+    """Shipped and user campaign files by name (a user's folder first)."""
+    found: dict[str, Path] = {}
+    for d in campaign_dirs():
+        if d.is_dir():
+            for p in sorted(d.glob("*.toml")):
+                found.setdefault(p.stem, p)
+    return found
+
+
+def find_campaign(name_or_path: str | Path) -> Path:
+    """The file of a campaign name (``ema-force-loop-tolerances``) or ``.toml`` path."""
+    text = str(name_or_path)
+    if text.endswith(".toml") or os.sep in text or "/" in text:
+        if not Path(text).is_file():
+            raise CampaignError(f"campaign file {text!r} does not exist")
+        return Path(text)
+    known = list_campaigns()
+    if text not in known:
+        near = difflib.get_close_matches(text, list(known), n=3, cutoff=0.6)
+        hint = f"; did you mean {', '.join(near)}?" if near else f"; known: {', '.join(known)}"
+        raise CampaignError(f"unknown campaign {text!r}{hint}")
+    return known[text]
+
+
 # ------------------------------------------------------------------ scenario keys
 
 
@@ -314,8 +354,9 @@ def _jsonable(v: Any) -> Any:
 
 
 def load_campaign(path: str | Path) -> Campaign:
-    """Read and validate a campaign file; every case's scenario is resolved (and hashed) here,
-    before anything runs.
+    """Read and validate a campaign file (a path, or the name of a shipped campaign or of one in
+    ``$TWIN_CAMPAIGN_PATH``); every case's scenario is resolved (and hashed) here, before anything
+    runs.
 
     Raises
     ------
@@ -323,9 +364,7 @@ def load_campaign(path: str | Path) -> Campaign:
         Unknown key in the campaign file, unknown scenario key, bad distribution, bad metric
         path, or a fixed override that the base scenario rejects.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise CampaignError(f"campaign file {str(path)!r} does not exist")
+    path = find_campaign(path)
     text = path.read_text()
     try:
         data = tomllib.loads(text)

@@ -1,10 +1,11 @@
 """Scenario files: where they are found, ``extends``, ``--set`` overrides, loading by name.
 
-A scenario is a TOML file (``scenarios/*.toml``) found by name in ``$TWIN_SCENARIO_PATH``
-(folders separated by ``os.pathsep``, searched first) and then the shipped scenarios; a path to a
-``.toml`` file works too. ``extends = "<name or path>"`` starts from another scenario's tree (a
-relative path is relative to the extending file) and overrides what the file names; ``events``
-replace the parent's list as a whole.
+A scenario is a TOML file found by name in ``$TWIN_SCENARIO_PATH`` (folders separated by
+``os.pathsep``, searched first) and then the shipped scenarios (package data of ``twin``:
+``twin/scenarios/*.toml``, found through :mod:`importlib.resources`, so an installed wheel has
+them too); a path to a ``.toml`` file works too. ``extends = "<name or path>"`` starts from
+another scenario's tree (a relative path is relative to the extending file) and overrides what
+the file names; ``events`` replace the parent's list as a whole.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from typing import Any
 from twin.config.resolve import Leaf, flatten, resolve_scenario
 from twin.config.scenario import Scenario
 from twin.core.errors import ScenarioError
+from twin.core.resources import shipped_path
 
 __all__ = [
     "list_scenarios",
@@ -35,7 +37,7 @@ MAX_EXTENDS = 16
 def scenario_dirs() -> list[Path]:
     """Folders searched for scenarios by name: $TWIN_SCENARIO_PATH, then the shipped ones."""
     dirs = [Path(p) for p in os.environ.get("TWIN_SCENARIO_PATH", "").split(os.pathsep) if p]
-    dirs.append(Path(__file__).resolve().parents[2] / "scenarios")
+    dirs.append(shipped_path("scenarios"))
     return dirs
 
 

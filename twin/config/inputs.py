@@ -43,6 +43,14 @@ class RunParams(ParamSet):
     replay_rate_hz: float = param(
         100.0, "Hz", "assumed: MuJoCo state recorded for replays (replay.h5)", gt=0.0
     )
+    compression: str = param(
+        "none",
+        "",
+        "assumed: results.h5 chunks compressed with gzip (level 4, byte shuffle) or not; "
+        "off by default: it costs write time (scripts/results_cost.py measures it)",
+        kind=str,
+        choices=("none", "gzip"),
+    )
     force_error_limit_n: float = param(
         35.0e3,
         "N",

@@ -46,6 +46,8 @@ class Experiment:
         MJCF part of the replay file (``""``: no replay is recorded).
     replay_every : int
         Logged rows per replay frame (``run.replay_rate_hz``, at most the log rate).
+    compression : str
+        Compression of ``results.h5`` (``run.compression``).
     """
 
     scenario: Any
@@ -58,6 +60,7 @@ class Experiment:
     station_names: tuple[str, ...] = ()
     replay_model: str = ""
     replay_every: int = 1
+    compression: str = "none"
     trip_station: str = ""  # the station named in the trip log's own notes (log full)
 
     # -- shape of the run ------------------------------------------------------------------

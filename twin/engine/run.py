@@ -9,8 +9,8 @@ writes ``summary.json`` whatever the ending.
 
 from __future__ import annotations
 
-import platform
 import time as _time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -20,7 +20,8 @@ import mujoco
 import numpy as np
 
 from twin.engine.experiment import Experiment
-from twin.io.results import ResultsWriter, load_results
+from twin.io.provenance import versions
+from twin.io.results import FORMAT_VERSION, ResultsWriter, load_results
 from twin.io.summary import write_summary
 from twin.io.triplog import TripLog
 
@@ -89,11 +90,15 @@ class Run:
         Built experiment (:func:`twin.experiments.create_experiment`).
     view : optional
         A live view (:class:`twin.viz.meshcat_view.LiveView`) updated after chunks.
+    progress : callable, optional
+        Called after every chunk with the simulated time reached [s] (the CLI's progress bar).
     """
 
-    def __init__(self, experiment: Experiment, view: Any = None) -> None:
+    def __init__(self, experiment: Experiment, view: Any = None,
+                 progress: Callable[[float], None] | None = None) -> None:  # fmt: skip
         self.exp = experiment
         self.view = view
+        self.progress = progress
 
     def _mujoco_warning(self) -> str:
         data = self.exp.data
@@ -133,6 +138,7 @@ class Run:
             "seed": sc.run.seed,
             "stations": ",".join(exp.station_names),
             **exp.attrs(),
+            **{f"version_{k}": v for k, v in versions().items()},
         }
         status, message = "completed", ""
         self.trip_log = TripLog(out / "trips.jsonl", station=exp.trip_station)
@@ -145,7 +151,7 @@ class Run:
                              ",".join(exp.station_names))  # fmt: skip
             qlog = np.zeros((max_rows, exp.model.nq))
         replay_every = exp.replay_every  # logged rows per frame
-        with ResultsWriter(out / "results.h5", cols, attrs) as w:
+        with ResultsWriter(out / "results.h5", cols, attrs, compression=exp.compression) as w:
             wall0 = _time.perf_counter()  # the clock of the real-time factor: stepping + logging
             try:
                 while exp.k < exp.n_total:
@@ -162,6 +168,8 @@ class Run:
                         replay.append(rows[sel, 0], qlog[sel])
                     if self.view is not None:
                         self.view.maybe_update(t_reached, exp.data, exp.live_loads())
+                    if self.progress is not None:
+                        self.progress(t_reached)
                     self._collect_trips()
                     if r.code != 0:
                         status, message = "diverged", exp.divergence(r, t_reached)
@@ -197,11 +205,8 @@ class Run:
             "real_time_factor": t_reached / wall if wall > 0 else float("nan"),
             "metrics": {},
             "trips": self.trip_log.entries,
-            "versions": {
-                "mujoco": mujoco.__version__,
-                "numpy": np.__version__,
-                "python": platform.python_version(),
-            },
+            "versions": versions(),
+            "results_format_version": FORMAT_VERSION,
             "scenario_parameters": sc.to_dict(),
         }
         summary.update(exp.summary_extras(load_results(out, lazy=True)))

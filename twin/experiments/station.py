@@ -135,6 +135,7 @@ class AirLoadExperiment(Experiment):
         rate = min(run.replay_rate_hz, run.log_rate_hz)
         self.replay_every = max(1, round(run.log_rate_hz / rate))
         self.force_error_limit_n = run.force_error_limit_n
+        self.compression = run.compression
         # reported against in the summary (not a trip level: that is safety.dut_force_trip_n)
         self.dut_force_limit_n = np.array([st.safety.dut_force_limit_n for st in sc.stations])
         self.n_total = self.total_steps()

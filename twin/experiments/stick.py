@@ -134,6 +134,7 @@ class StickExperiment(Experiment):
         self.evs = np.zeros(N_EVC, dtype=np.int64)
         self.trips = np.zeros((MAX_LOG, N_LTL))
         self.n_total = round(sc.run.duration_s / self.dt)
+        self.compression = sc.run.compression
         self.frame = round(1.0 / (st.loader_flight.rate_hz * self.dt))
         fl = st.loader_flight
         self.aircraft = LightAircraft(fl.altitude_m, fl.airspeed_m_s, fl.rate_hz)

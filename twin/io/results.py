@@ -1,15 +1,24 @@
 """Streaming results files and summaries.
 
-``results.h5`` (HDF5, readable from MATLAB with ``h5read`` and from Python with h5py or
-:func:`load_results`, which also gives a pandas-ready dict): a ``time`` dataset (s) and one
-dataset per channel at ``/<station>/<channel>``, each with ``unit`` and ``description``
-attributes. Rows are appended in chunks at the log rate and the file is flushed after every chunk
-(single-writer/multiple-reader mode), so memory stays flat and a killed run leaves a readable file
-up to its last chunk. ``summary.json`` holds the metrics and how the run ended.
+``results.h5`` (HDF5, readable from MATLAB with ``h5read``, from Python with h5py, xarray
+(``engine="h5netcdf"``) or :func:`load_results`): a ``time`` dataset (s) and one dataset per
+channel at ``/<station>/<channel>``, each with ``unit`` and ``description`` attributes and their
+CF names ``units`` and ``long_name``; ``time`` is the HDF5 dimension scale of every channel (so
+netCDF tools and xarray see a ``time`` dimension). The file's attributes carry
+``format_version`` (:data:`FORMAT_VERSION`), the scenario, the rates and the versions of the
+twin and the libraries it ran on. Rows are appended in chunks at the log rate and the file is
+flushed after every chunk (single-writer/multiple-reader mode), so memory stays flat and a killed
+run leaves a readable file up to its last chunk; chunks can be compressed (``run.compression``).
+``summary.json`` holds the metrics and how the run ended.
+
+Format versions: ``1.0`` (no ``format_version`` attribute) had the datasets and ``unit``
+attributes only; ``1.1`` adds the dimension scale, ``units``/``long_name``, the versions and
+optional gzip compression (the datasets and their values are the same).
 """
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,7 +30,17 @@ import numpy as np
 from twin.core.errors import TwinError
 from twin.io.summary import read_summary
 
-__all__ = ["Results", "ResultsWriter", "load_results", "read_summary"]
+__all__ = ["COMPRESSIONS", "FORMAT_VERSION", "Results", "ResultsWriter", "load_results",
+           "read_summary"]  # fmt: skip
+
+#: Layout version of ``results.h5`` (major.minor; a minor step only adds).
+FORMAT_VERSION = "1.1"
+#: ``run.compression`` -> h5py filter options of each channel (gzip: readable by every HDF5
+#: tool, MATLAB included; the byte shuffle before it packs doubles better).
+COMPRESSIONS: dict[str, dict[str, Any]] = {
+    "none": {},
+    "gzip": {"compression": "gzip", "compression_opts": 4, "shuffle": True},
+}
 
 
 class ResultsWriter:
@@ -37,6 +56,8 @@ class ResultsWriter:
         File attributes (scenario name, steps, rates).
     chunk_rows : int
         HDF5 chunk length.
+    compression : str
+        A key of :data:`COMPRESSIONS` (``"none"``, ``"gzip"``).
     """
 
     def __init__(
@@ -45,21 +66,31 @@ class ResultsWriter:
         columns: Sequence[tuple[str, str, str, str]],
         attrs: dict[str, Any] | None = None,
         chunk_rows: int = 4096,
+        compression: str = "none",
     ) -> None:
+        if compression not in COMPRESSIONS:
+            raise TwinError(f"compression {compression!r}: must be one of {list(COMPRESSIONS)}")
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         # a chunk cache of two chunks per dataset: the writer only ever touches the last chunk,
         # and HDF5's default (1 MiB per dataset) would hold ~50 MiB of finished chunks
         self._f = h5py.File(self.path, "w", libver="latest", rdcc_nbytes=2 * 8 * chunk_rows)
         self._dsets = []
+        filters = COMPRESSIONS[compression]
         for group, name, unit, desc in columns:
             key = f"{group}/{name}" if group else name
             ds = self._f.create_dataset(
-                key, shape=(0,), maxshape=(None,), chunks=(chunk_rows,), dtype="f8"
-            )
+                key, shape=(0,), maxshape=(None,), chunks=(chunk_rows,), dtype="f8",
+                **filters,
+            )  # fmt: skip
             ds.attrs["unit"] = unit
             ds.attrs["description"] = desc
+            ds.attrs["units"] = unit  # CF
+            ds.attrs["long_name"] = desc
             self._dsets.append(ds)
+        _attach_time_scale(self._f)
+        self._f.attrs["format_version"] = FORMAT_VERSION
+        self._f.attrs["compression"] = compression
         for k, v in (attrs or {}).items():
             self._f.attrs[k] = v
         self._f.swmr_mode = True
@@ -109,6 +140,21 @@ class ResultsWriter:
         self.close()
 
 
+def _attach_time_scale(f: h5py.File) -> None:
+    """Make ``/time`` the dimension scale of every other dataset (before SWMR starts: it writes
+    attributes)."""
+    if "time" not in f:
+        return
+    t = f["time"]
+    t.make_scale("time")
+    found: list[h5py.Dataset] = []
+    f.visititems(
+        lambda n, o: found.append(o) if isinstance(o, h5py.Dataset) and n != "time" else None
+    )
+    for ds in found:
+        ds.dims[0].attach_scale(t)
+
+
 @dataclass
 class Results:
     """Channels of a run as arrays, with their units."""
@@ -135,6 +181,77 @@ class Results:
     def as_dict(self) -> dict[str, np.ndarray]:
         """Flat dict for ``pandas.DataFrame(results.as_dict())``."""
         return {"time": self.time, **self.channels}
+
+    @property
+    def stations(self) -> list[str]:
+        """The channel groups (stations, ``flight``, ...) in file order."""
+        return list(dict.fromkeys(k.split(".", 1)[0] for k in self.channels))
+
+    def select(self, channels: Sequence[str] | None = None, station: str | None = None
+               ) -> list[str]:  # fmt: skip
+        """Full channel keys (``ema.force_meas``) of a selection: ``station`` keeps one group,
+        ``channels`` names full keys or names within the group(s) (``force_meas``).
+
+        Raises
+        ------
+        TwinError
+            An unknown station or channel (with the known ones or a close match).
+        """
+        keys = list(self.channels)
+        if station is not None:
+            if station not in self.stations:
+                raise TwinError(f"no station {station!r} in the results; stations: "
+                                f"{', '.join(self.stations)}")  # fmt: skip
+            keys = [k for k in keys if k.split(".", 1)[0] == station]
+        if not channels:
+            return keys
+        out: list[str] = []
+        for c in channels:
+            hit = [k for k in keys if k == c or k.split(".", 1)[1] == c]
+            if not hit:
+                names = sorted({*keys, *(k.split(".", 1)[1] for k in keys)})
+                near = difflib.get_close_matches(c, names, n=3, cutoff=0.6)
+                hint = (f"; did you mean {', '.join(near)}?" if near
+                        else f"; {len(names)} channels, e.g. {', '.join(names[:4])}")  # fmt: skip
+                where = f" in station {station!r}" if station else ""
+                raise TwinError(f"no channel {c!r}{where}{hint}")
+            out += [k for k in hit if k not in out]
+        return out
+
+    def to_dataframe(self, channels: Sequence[str] | None = None, station: str | None = None):
+        """The channels as a :class:`pandas.DataFrame` indexed by ``time`` [s], one column per
+        channel (``ema.force_meas``; with ``station`` the short names); the SI units are in
+        ``df.attrs["units"]``, the file's attributes in ``df.attrs["results"]``."""
+        import pandas as pd
+
+        keys = self.select(channels, station)
+        name = (lambda k: k.split(".", 1)[1]) if station else (lambda k: k)
+        df = pd.DataFrame({name(k): np.asarray(self.channels[k]) for k in keys},
+                          index=pd.Index(self.time, name="time"))  # fmt: skip
+        df.attrs["units"] = {"time": "s", **{name(k): self.units[k] for k in keys}}
+        df.attrs["results"] = dict(self.attrs)
+        return df
+
+    def to_xarray(self, channels: Sequence[str] | None = None, station: str | None = None):
+        """The channels as an :class:`xarray.Dataset` on a ``time`` coordinate [s], each
+        variable with ``units`` and ``long_name`` (CF) and ``unit``; names as
+        :meth:`to_dataframe`."""
+        import xarray as xr
+
+        keys = self.select(channels, station)
+        name = (lambda k: k.split(".", 1)[1]) if station else (lambda k: k)
+        data = {
+            name(k): ("time", np.asarray(self.channels[k]),
+                      {"units": self.units[k], "unit": self.units[k],
+                       "long_name": self.descriptions.get(k, "")})
+            for k in keys
+        }  # fmt: skip
+        attrs = {k: v for k, v in self.attrs.items() if isinstance(v, str | int | float)}
+        return xr.Dataset(
+            data,
+            coords={"time": ("time", self.time, {"units": "s", "long_name": "simulation time"})},
+            attrs=attrs,
+        )
 
 
 class _LazyChannels(Mapping):

@@ -2,7 +2,7 @@ r"""Hopsan's *Position Servo* example rebuilt from the twin's hydraulic componen
 
 Peer reference ([HMF]): the example model ``position_servo.hmf`` of Hopsan (Linköping
 University, default component library, Apache-2.0) and its run by HopsanCLI 2.24.0, kept in
-``assets/peers/hopsan-position-servo/`` (provenance in the README there). [HSRC]: the equations
+``twin/data/peers/hopsan-position-servo/`` (provenance in the README there). [HSRC]: the equations
 of the Hopsan components named below, read from their sources in Hopsan/hopsan
 (``componentLibraries/defaultLibrary``, ``HopsanCore/include/ComponentUtilities``) and
 restated here; only Hopsan's data and parameter values are used, no Hopsan code.

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from twin.core.errors import ParameterError
+from twin.core.resources import shipped_path
 from twin.experiments.hopsan.case import PositionServoCase
 from twin.experiments.hopsan.runner import START_KEYS
 
@@ -15,12 +16,8 @@ __all__ = ["HOPSAN_CSV", "compare_with_hopsan", "hopsan_state_at", "limit_cycle"
            "load_hopsan_run", "peak"]  # fmt: skip
 
 #: Hopsan's own run (HopsanCLI 2.24.0), copied with its provenance.
-HOPSAN_CSV: Path = (
-    Path(__file__).resolve().parents[3]
-    / "assets"
-    / "peers"
-    / "hopsan-position-servo"
-    / "hopsan_2.24_key_signals.csv"
+HOPSAN_CSV: Path = shipped_path(
+    "data", "peers", "hopsan-position-servo", "hopsan_2.24_key_signals.csv"
 )
 
 
