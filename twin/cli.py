@@ -329,6 +329,24 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _figure_footer(scenario: str) -> str:
+    """The footer of an analysis figure: scenario, date, twin version (and commit)."""
+    import datetime as dt
+
+    from twin.io.provenance import versions
+
+    v = versions()
+    commit = v.get("git_commit", "")
+    short = commit[:12] + ("-dirty" if commit.endswith("-dirty") else "")
+    return "   |   ".join(
+        [
+            f"scenario {scenario}",
+            dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
+            f"twin {v['twin']}" + (f" (commit {short})" if commit else ""),
+        ]
+    )
+
+
 def _cmd_analyze_linear(args: argparse.Namespace) -> int:
     from twin.analysis.design import F_HZ, bode_figure, design_gain
     from twin.analysis.linear import (
@@ -380,7 +398,8 @@ def _cmd_analyze_linear(args: argparse.Namespace) -> int:
         curves.append((f"{model} model, K_p = {kp:.3g} 1/N", F_HZ, kp * plant))
     out = Path(args.out) if args.out else Path("runs") / f"linear-{sc.name}.png"
     out.parent.mkdir(parents=True, exist_ok=True)
-    bode_figure(curves, out, title=f"open loop L = K_p F/u, {sc.station}")
+    bode_figure(curves, out, title=f"open loop L = K_p F/u, {sc.station}", margins=True,
+                footer=_figure_footer(sc.name))  # fmt: skip
     _out(f"\nBode plot  {out}")
     return 0
 
@@ -419,7 +438,8 @@ def _cmd_analyze_sweep(args: argparse.Namespace) -> int:
     out.parent.mkdir(parents=True, exist_ok=True)
     bode_figure([(f"linear, {m} model", F_HZ, v) for m, v in lin.items()], out,
                 title=f"{sc.name}: {what}",
-                points=[("nonlinear twin (stepped sine)", freqs, r.response)])  # fmt: skip
+                points=[("nonlinear twin (stepped sine)", freqs, r.response)],
+                footer=_figure_footer(sc.name))  # fmt: skip
     _out(f"\nBode plot  {out}")
     return 0
 

@@ -12,6 +12,7 @@ import numpy as np
 from twin.analysis.linear import (
     LoopMargins,
     feedback_response,
+    loop_margins,
     operating_point,
     plant_response,
     station_mechanics,
@@ -124,22 +125,66 @@ def volume_study(scenario, volumes_m3=STUDY_VOLUMES_M3, *, run_dir: str | Path |
 
 def bode_figure(curves: list[tuple[str, np.ndarray, np.ndarray]], path: str | Path,
                 title: str = "", points: list[tuple[str, np.ndarray, np.ndarray]] | None = None,
-                ) -> Path:  # fmt: skip
-    """Bode plot of (label, f_hz, response) curves, with optional measured points."""
+                margins: bool = False, footer: str = "") -> Path:  # fmt: skip
+    """Bode plot of (label, f_hz, response) curves, with optional measured points.
+
+    With ``margins`` the curves are open loops: each one's gain margin (at its first phase
+    crossover, -180 deg) and phase margin (at its first gain crossover, 0 dB) are drawn as
+    arrows and written in the legend (:func:`twin.analysis.linear.loop_margins`). ``footer``:
+    run metadata along the bottom."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(2, 1, figsize=(8, 7), sharex=True, constrained_layout=True)
-    for label, f, r in curves:
-        ax[0].semilogx(f, 20 * np.log10(np.abs(r)), label=label)
-        ax[1].semilogx(f, np.degrees(np.unwrap(np.angle(r))), label=label)
+    for n, (label, f, r) in enumerate(curves):
+        mag, ph = 20 * np.log10(np.abs(r)), np.degrees(np.unwrap(np.angle(r)))
+        if margins:
+            m = loop_margins(1.0, f, r)
+            label += f": GM {m.gain_margin_db:.1f} dB, PM {m.phase_margin_deg:.1f} deg"
+        (line,) = ax[0].semilogx(f, mag, label=label)
+        ax[1].semilogx(f, ph, label=label)
+        if margins:
+            c = line.get_color()
+            arrow = {"arrowstyle": "<->", "color": c, "lw": 1.2}
+            if np.isfinite(m.gain_margin_db):
+                ax[0].annotate(
+                    "",
+                    (m.phase_crossover_hz, 0.0),
+                    (m.phase_crossover_hz, -m.gain_margin_db),
+                    arrowprops=arrow,
+                )
+                ax[0].annotate(
+                    f"GM {m.gain_margin_db:.1f} dB\nat {m.phase_crossover_hz:.0f} Hz",
+                    (m.phase_crossover_hz, -0.5 * m.gain_margin_db),
+                    color=c,
+                    fontsize=7,
+                    xytext=(4, -6 - 18 * n),
+                    textcoords="offset points",
+                )
+            if np.isfinite(m.phase_margin_deg):
+                ax[1].annotate(
+                    "",
+                    (m.gain_crossover_hz, -180.0),
+                    (m.gain_crossover_hz, m.phase_margin_deg - 180.0),
+                    arrowprops=arrow,
+                )
+                ax[1].annotate(
+                    f"PM {m.phase_margin_deg:.1f} deg\nat {m.gain_crossover_hz:.0f} Hz",
+                    (m.gain_crossover_hz, m.phase_margin_deg / 2 - 180.0),
+                    color=c,
+                    fontsize=7,
+                    xytext=(-60, -6 - 18 * n),
+                    textcoords="offset points",
+                )
     for label, f, r in points or []:
         ax[0].semilogx(f, 20 * np.log10(np.abs(r)), "o", label=label)
         ax[1].semilogx(f, np.degrees(np.unwrap(np.angle(r))), "o", label=label)
     ax[0].axhline(0.0, color="k", lw=0.6)
     ax[1].axhline(-180.0, color="k", lw=0.6)
+    lo = min(float(np.min(np.degrees(np.unwrap(np.angle(r))))) for _, _, r in curves)
+    ax[1].set_ylim(max(lo, -450.0) - 10.0, 10.0)  # the crossovers, not the far roll-off
     ax[0].set_ylabel("magnitude [dB]")
     ax[1].set_ylabel("phase [deg]")
     ax[1].set_xlabel("frequency [Hz]")
@@ -147,6 +192,9 @@ def bode_figure(curves: list[tuple[str, np.ndarray, np.ndarray]], path: str | Pa
     ax[0].legend(fontsize=8)
     for a in ax:
         a.grid(True, which="both", alpha=0.3)
+    if footer:
+        fig.text(0.005, 0.003, footer, fontsize=7, color="0.35", ha="left", va="bottom")
+        fig.get_layout_engine().set(rect=(0, 0.025, 1, 0.975))
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return Path(path)

@@ -12,7 +12,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from scipy.stats import rankdata
+from scipy.stats import spearmanr
 
 from twin.campaign.table import (
     TABLE,
@@ -23,7 +23,7 @@ from twin.campaign.table import (
     write_table,
 )
 
-__all__ = ["CampaignReport", "rank_correlation", "report_campaign"]
+__all__ = ["CampaignReport", "quantity_label", "rank_correlation", "report_campaign"]
 
 FULL_TABLE_MAX_ROWS = 40  # above this the printed report summarises; the CSV has every row
 
@@ -41,12 +41,52 @@ class CampaignReport:
 
 
 def rank_correlation(x: np.ndarray, y: np.ndarray) -> float:
-    """Spearman rank correlation of two samples (ties get their mean rank); NaN when either
-    is constant or there are fewer than three points."""
+    """Spearman rank correlation of two samples (:func:`scipy.stats.spearmanr`: ties get their
+    mean rank); NaN when either is constant or there are fewer than three points."""
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     if x.size < 3 or np.ptp(x) == 0 or np.ptp(y) == 0:
         return float("nan")
-    return float(np.corrcoef(rankdata(x), rankdata(y))[0, 1])
+    return float(spearmanr(x, y).statistic)
+
+
+#: unit suffixes of the twin's names (SI unit in every name) -> unit text, longest first
+_SUFFIXES = (
+    ("_n_m_s_rad", "N m s/rad"), ("_m3_s_pa", "m^3/(s Pa)"), ("_n_m_rad", "N m/rad"),
+    ("_kg_m2", "kg m^2"), ("_n_m", "N m"), ("_n_s_m", "N s/m"), ("_m3_s", "m^3/s"),
+    ("_m_s", "m/s"), ("_rad_s", "rad/s"), ("_n_m2", "N/m^2"), ("_m3", "m^3"), ("_m2", "m^2"),
+    ("_pct_stall", "% of stall"), ("_pct", "%"), ("_deg", "deg"), ("_rad", "rad"),
+    ("_hz", "Hz"), ("_pa", "Pa"), ("_kg", "kg"), ("_n", "N"), ("_m", "m"), ("_s", "s"),
+    ("_a", "A"), ("_v", "V"), ("_1_n", "1/N"),
+)  # fmt: skip
+
+
+def quantity_label(key: str, unit: str | None = None) -> str:
+    """An axis label of a dotted key: the quantity in words and its unit,
+    ``hydraulics.oil.bulk_modulus_pa`` -> ``oil bulk modulus [Pa]``,
+    ``metrics.steps.0.rise_time_s`` -> ``step 1 rise time [s]``,
+    ``stations.ohl.hydraulics.cylinder.extra_volume_a_m3`` -> ``ohl cylinder extra volume a
+    [m^3]``. ``unit`` (a campaign key's SI unit) wins over the one read from the name."""
+    parts = key.split(".")
+    name = parts[-1]
+    found = ""
+    for suf, text in sorted(_SUFFIXES, key=lambda x: -len(x[0])):
+        if name.endswith(suf) and len(name) > len(suf):
+            name, found = name[: -len(suf)], text
+            break
+    unit = found if unit is None else unit
+    context = []
+    if parts[0] == "stations" and len(parts) > 2:
+        context.append(parts[1])
+        parts = parts[2:]
+    for p in parts[:-1]:
+        if p.isdigit():
+            context[-1:] = [f"{context[-1].rstrip('s') if context else 'item'} {int(p) + 1}"]
+        elif p not in ("metrics", "hydraulics", "controller", "scenario_parameters"):
+            context.append(p)
+    if context and context[0] == "stations" and len(context) > 1:
+        context = context[1:]
+    words = " ".join([*context[-2:], name.replace("_", " ")])
+    return words + (f" [{unit}]" if unit not in ("", None) else "")
 
 
 def _labels(keys: list[str]) -> dict[str, str]:
@@ -121,8 +161,8 @@ def _plot(
             ax.plot(
                 xb, [0.03] * len(xb), "rx", ms=7, transform=ax.get_xaxis_transform(), label="failed"
             )
-        ax.set_xlabel(key + _unit(units, key), fontsize=8)
-        ax.set_ylabel(metric, fontsize=8)
+        ax.set_xlabel(quantity_label(key, units.get(key)), fontsize=8)
+        ax.set_ylabel(quantity_label(metric), fontsize=8)
         ax.set_title(f"rank correlation {rank_correlation(x, y):+.2f}", fontsize=9)
         ax.tick_params(labelsize=7)
         ax.grid(True, alpha=0.3)
@@ -159,7 +199,8 @@ def report_campaign(out_dir: str | Path, *, top: int = 5) -> CampaignReport:
     ok = [r for r in rows if r["status"] == "completed"]
     lines = [
         f"campaign {man['name']}: {man.get('description', '')}".rstrip(": "),
-        f"base scenario {man['scenario']}, seed {man['seed']}; {len(rows)} cases: "
+        f"base scenario {man['scenario']}, seed {man['seed']}, "
+        f"{man.get('sampling', 'random')} sampling; {len(rows)} cases: "
         + ", ".join(f"{n} {s}" for s, n in counts.items()),
         "",
         "swept parameters:",

@@ -129,6 +129,7 @@ def write_manifest(campaign: Campaign, out: Path) -> dict[str, Any]:
         "scenario_path": str(campaign.scenario_path),
         "seed": campaign.seed,
         "samples": campaign.samples,
+        "sampling": campaign.sampling,
         "fixed": campaign.fixed,
         "grid": campaign.grid,
         "montecarlo": {k: d.describe() for k, d in campaign.montecarlo.items()},

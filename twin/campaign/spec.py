@@ -7,6 +7,7 @@ A campaign file is TOML::
     scenario = "ema-dut-step"          # scenario name, or a .toml path relative to this file
     seed = 1                           # seed of the Monte Carlo draws
     samples = 40                       # Monte Carlo draws (crossed with every grid point)
+    sampling = "random"                # random | latin-hypercube | sobol (scipy.stats.qmc)
     metrics = ["metrics.force_error_rms_n", "metrics.steps.0.rise_time_s"]
 
     [set]                              # fixed overrides of every case
@@ -25,6 +26,11 @@ A campaign file is TOML::
 
     [link]                             # a key taking another key's value in every case
     "hydraulics.cylinder.extra_volume_b_m3" = "hydraulics.cylinder.extra_volume_a_m3"
+
+``sampling``: ``random`` draws each key from its own stream (seed and key); ``latin-hypercube``
+and ``sobol`` (scrambled, ``samples`` a power of 2) place the points of all Monte Carlo keys
+together, space-filling (:mod:`scipy.stats.qmc`, seeded by ``seed``), each key's coordinate
+then mapped through its distribution's inverse CDF; adding a key changes the design.
 
 Keys are dotted scenario keys exactly as ``twin run --set KEY=VALUE`` takes them. Every key is
 checked against the base scenario before a case runs; a value that the scenario rejects (a draw
@@ -47,7 +53,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.special import ndtr, ndtri
+from scipy import stats
+from scipy.special import ndtr
 
 from twin.config import Scenario, load_scenario
 from twin.config.keys import scenario_keys as config_keys
@@ -56,6 +63,7 @@ from twin.core.resources import shipped_path
 
 __all__ = [
     "DISTRIBUTIONS",
+    "SAMPLINGS",
     "Campaign",
     "CampaignError",
     "Case",
@@ -78,7 +86,11 @@ DISTRIBUTIONS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "normal": (("mean", "std"), ("low", "high")),
     "lognormal": (("median", "sigma"), ("low", "high")),
 }
+#: ``campaign.sampling``: how the Monte Carlo points fill the unit cube before each key's
+#: inverse CDF (``scipy.stats.qmc`` for the space-filling designs).
+SAMPLINGS = ("random", "latin-hypercube", "sobol")
 _CAMPAIGN_KEYS = {
+    "sampling",
     "name",
     "description",
     "scenario",
@@ -113,26 +125,35 @@ class Distribution:
     high: float = math.inf
     source: str = ""
 
-    def sample(self, seed: int, n: int) -> np.ndarray:
-        """``n`` draws; the stream depends on the campaign seed and this key only, so adding
-        or removing another key leaves this key's draws unchanged."""
-        ss = np.random.SeedSequence([seed, zlib.crc32(self.key.encode())])
-        u = np.random.default_rng(ss).random(n)
+    def frozen(self):
+        """The distribution as a frozen :mod:`scipy.stats` distribution (``uniform``,
+        ``loguniform``, ``truncnorm``; the lognormal as a truncated normal of the log, mapped
+        back by :meth:`ppf`)."""
         if self.kind == "uniform":
-            return self.low + (self.high - self.low) * u
+            return stats.uniform(loc=self.low, scale=self.high - self.low)
         if self.kind == "loguniform":
-            return np.exp(np.log(self.low) + (np.log(self.high) - np.log(self.low)) * u)
+            return stats.loguniform(self.low, self.high)
         if self.kind == "normal":
             loc, scale, lo, hi = self.mean, self.std, self.low, self.high
         else:
             loc, scale = math.log(self.median), self.sigma
             lo = math.log(self.low) if self.low > 0 else -math.inf
             hi = math.log(self.high) if math.isfinite(self.high) else math.inf
-        p_lo, p_hi = ndtr((lo - loc) / scale), ndtr((hi - loc) / scale)
-        z = loc + scale * ndtri(p_lo + (p_hi - p_lo) * u)
-        x = z if self.kind == "normal" else np.exp(z)
+        return stats.truncnorm((lo - loc) / scale, (hi - loc) / scale, loc=loc, scale=scale)
+
+    def ppf(self, u: np.ndarray) -> np.ndarray:
+        """Values at the cumulative probabilities ``u`` in [0, 1) (inverse CDF)."""
+        x = self.frozen().ppf(u)
+        if self.kind == "lognormal":
+            x = np.exp(x)
         # the inverse CDF can round a hair past a bound
         return np.clip(x, self.low, self.high)
+
+    def sample(self, seed: int, n: int) -> np.ndarray:
+        """``n`` random draws; the stream depends on the campaign seed and this key only, so
+        adding or removing another key leaves this key's draws unchanged."""
+        ss = np.random.SeedSequence([seed, zlib.crc32(self.key.encode())])
+        return self.ppf(np.random.default_rng(ss).random(n))
 
     def describe(self) -> str:
         u = f" {self.unit}" if self.unit not in ("", "1") else ""
@@ -187,6 +208,7 @@ class Campaign:
     text: str = field(default="", repr=False)
     units: dict[str, str] = field(default_factory=dict, repr=False)
     sources: dict[str, str] = field(default_factory=dict, repr=False)
+    sampling: str = "random"
 
     @property
     def swept(self) -> list[str]:
@@ -490,7 +512,17 @@ def load_campaign(path: str | Path) -> Campaign:
     except ScenarioError as e:
         raise CampaignError(f"[set]: {e}") from None
 
-    draws = {key: d.sample(seed, samples) for key, d in mc.items()}
+    sampling = head.get("sampling", "random")
+    if sampling not in SAMPLINGS:
+        raise CampaignError(f"campaign.sampling = {sampling!r}: must be one of {list(SAMPLINGS)}")
+    if sampling == "sobol" and samples & (samples - 1):
+        raise CampaignError(
+            f"campaign.samples = {samples}: Sobol sampling needs a power of 2 (e.g. "
+            f"{1 << (samples.bit_length() - 1)} or {1 << samples.bit_length()})"
+        )
+    if sampling != "random" and not mc:
+        raise CampaignError(f"campaign.sampling = {sampling!r}: there is no [montecarlo] table")
+    draws = _draws(mc, seed, samples, sampling)
     combos = list(itertools.product(*grid.values())) if grid else [()]
     cases = []
     for gi, combo in enumerate(combos):
@@ -527,7 +559,23 @@ def load_campaign(path: str | Path) -> Campaign:
         text=text,
         units=units,
         sources={**sources, **{k: d.source for k, d in mc.items()}},
+        sampling=sampling,
     )
+
+
+def _draws(mc: dict[str, Distribution], seed: int, n: int, sampling: str
+           ) -> dict[str, np.ndarray]:  # fmt: skip
+    """``n`` values of every Monte Carlo key by the campaign's sampling."""
+    if sampling == "random" or not mc:
+        return {key: d.sample(seed, n) for key, d in mc.items()}
+    from scipy.stats import qmc
+
+    rng = np.random.default_rng(seed)
+    if sampling == "latin-hypercube":
+        u = qmc.LatinHypercube(d=len(mc), rng=rng).random(n)
+    else:
+        u = qmc.Sobol(d=len(mc), scramble=True, rng=rng).random(n)
+    return {key: d.ppf(u[:, j]) for j, (key, d) in enumerate(mc.items())}
 
 
 def _file_sha(path: str) -> str:

@@ -2,17 +2,20 @@
 
 The table is always rebuilt from the case directories (``case.json`` written when a case ends,
 ``summary.json`` written by the run), so it can be made again at any time, also after an
-interrupted campaign, and a changed list of metrics needs no re-run.
+interrupted campaign, and a changed list of metrics needs no re-run. It is written and read with
+pandas (CSV; beside it ``campaign.parquet`` when pyarrow is installed).
 """
 
 from __future__ import annotations
 
-import csv
+import importlib.util
 import json
 import math
 import os
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from twin.campaign.spec import CampaignError
 
@@ -148,50 +151,86 @@ def _cell(v: Any) -> str:
 
 
 def write_table(rows: list[dict[str, Any]], path: str | Path) -> Path:
-    """Write the rows as CSV (floats at full precision, empty cells for missing values)."""
+    """Write the rows as CSV with pandas (floats at full precision, empty cells for missing
+    values, lists and tables as JSON) and, when pyarrow is installed, the same table as
+    ``campaign.parquet`` beside it (typed columns; JSON text for lists and tables)."""
+    import pandas as pd
+
     path = Path(path)
     if not rows:
         raise CampaignError("campaign table: no cases")
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(list(rows[0]))
-        for r in rows:
-            w.writerow([_cell(v) for v in r.values()])
+    text = pd.DataFrame([{k: _cell(v) for k, v in r.items()} for r in rows], dtype=object)
+    text.to_csv(tmp, index=False)
     tmp.replace(path)
+    if importlib.util.find_spec("pyarrow") is not None:
+        typed = _typed(pd.read_csv(path, dtype=str, keep_default_na=False))
+        pq = path.with_suffix(".parquet")
+        tmp = pq.with_name(f".{pq.name}.{os.getpid()}.tmp")
+        typed.to_parquet(tmp, index=False)
+        tmp.replace(pq)
     return path
 
 
-def _parse(text: str) -> Any:
+def _typed(df):
+    """Columns of text cells -> typed columns: a column whose filled cells all read as integers
+    is integer (nullable ``Int64``), as numbers float, else text; empty cells missing."""
+    import pandas as pd
+
+    out = {}
+    for c in df.columns:
+        col = df[c]
+        filled = col[col != ""]
+        num = pd.to_numeric(filled, errors="coerce")
+        text = num.isna() & ~filled.str.lower().isin(["nan", "+nan", "-nan"])
+        if c in _TEXT_COLUMNS:
+            out[c] = col
+        elif text.any():
+            # mixed cells (a metric that is a list in some cases): each cell read as JSON
+            out[c] = [_json_cell(v) for v in col]
+        elif filled.str.fullmatch(r"[+-]?\d+").all() and len(filled):
+            out[c] = pd.to_numeric(col.replace("", None)).astype("Int64")
+        else:
+            out[c] = pd.to_numeric(col.replace("", None), errors="coerce").astype(float)
+    return pd.DataFrame(out)
+
+
+_TEXT_COLUMNS = ("case_id", "status", "error")
+
+
+def _json_cell(text: str) -> Any:
     if text == "":
         return None
     try:
-        return int(text)
+        return json.loads(text)
     except ValueError:
-        pass
-    try:
-        return float(text)
-    except ValueError:
-        pass
-    if text[:1] in "[{":
-        try:
-            return json.loads(text)
-        except ValueError:
-            pass
-    return text
+        return text
+
+
+def _value(v: Any) -> Any:
+    """A typed cell as a plain Python value (missing -> None, JSON text -> list or dict)."""
+    import pandas as pd
+
+    if v is None or v is pd.NA:
+        return None
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, np.floating):
+        return float(v)
+    return v
 
 
 def read_table(path: str | Path) -> list[dict[str, Any]]:
-    """Read a campaign CSV back: numbers as numbers, empty cells as ``None``."""
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    out = []
-    for r in rows:
-        d = {k: _parse(v) for k, v in r.items()}
-        for k in ("case_id", "status", "error"):
-            d[k] = r[k]
-        out.append(d)
-    return out
+    """Read a campaign CSV back (pandas): numbers as numbers, empty cells as ``None``."""
+    import pandas as pd
+
+    raw = pd.read_csv(path, dtype=str, keep_default_na=False)
+    df = _typed(raw)
+    cols = list(df.columns)
+    return [{c: None if t == "" and c not in _TEXT_COLUMNS else _value(v)
+             for c, v, t in zip(cols, r, s, strict=True)}
+            for r, s in zip(df.itertuples(index=False), raw.itertuples(index=False),
+                            strict=True)]  # fmt: skip
 
 
 def is_number(v: Any) -> bool:

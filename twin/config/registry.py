@@ -290,8 +290,6 @@ RIG_RULES: tuple[Rule, ...] = (
          "the mission and the control loader step one flight frame at a time"),
     Rule("run", ("control_dt_s",), (), lambda sets, k: k != "stick",
          "the control loader's controller runs at every physics step"),
-    Rule("run", ("replay_rate_hz",), (), lambda sets, k: k != "stick",
-         "the control loader records no replay"),
     Rule("run", ("force_error_limit_n",), (), lambda sets, k: k != "stick",
          "the control loader has no force loop"),
 )  # fmt: skip

@@ -9,6 +9,7 @@ writes ``summary.json`` whatever the ending.
 
 from __future__ import annotations
 
+import datetime as _dt
 import time as _time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -140,6 +141,7 @@ class Run:
             **exp.attrs(),
             **{f"version_{k}": v for k, v in versions().items()},
         }
+        started = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M:%S UTC")
         status, message = "completed", ""
         self.trip_log = TripLog(out / "trips.jsonl", station=exp.trip_station)
         exp.prepare(log_buf)  # load (or compile) the compiled loop before the clock starts
@@ -199,6 +201,7 @@ class Run:
             "kind": sc.kind,
             "status": status,
             "message": message,
+            "started_utc": started,
             "sim_time_s": t_reached,
             "duration_s": sc.run.duration_s,
             "wall_time_s": wall,

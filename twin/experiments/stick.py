@@ -26,12 +26,14 @@ from twin.controllers.loader import (
     pack_loader,
 )
 from twin.controllers.slots import DI_KTN, DIS_TD
+from twin.core.errors import TwinError
 from twin.engine.experiment import ChunkResult, Experiment
 from twin.engine.layouts import STICK_IDS, STICK_SENSORS
 from twin.engine.mujoco_step import mj_step_pointer
 from twin.engine.slots import (
     N_SFL,
     N_SLS,
+    SCH_THETA,
     SFL_ALPHA,
     SFL_ELEVATOR,
     SFL_QBAR,
@@ -135,6 +137,13 @@ class StickExperiment(Experiment):
         self.trips = np.zeros((MAX_LOG, N_LTL))
         self.n_total = round(sc.run.duration_s / self.dt)
         self.compression = sc.run.compression
+        # the replay (replay.h5): the stick's one coordinate, which each logged row holds
+        if m.nq != 1:
+            raise TwinError(f"stick model: {m.nq} coordinates, the replay records one")
+        self.replay_model = sc.station
+        rate = min(sc.run.replay_rate_hz, sc.run.log_rate_hz)
+        self.replay_every = max(1, round(sc.run.log_rate_hz / rate))
+        self._theta_col = 1 + SCH_THETA
         self.frame = round(1.0 / (st.loader_flight.rate_hz * self.dt))
         fl = st.loader_flight
         self.aircraft = LightAircraft(fl.altitude_m, fl.airspeed_m_s, fl.rate_hz)
@@ -198,6 +207,9 @@ class StickExperiment(Experiment):
         i_open = p.open_loop_current_a * np.sin(2 * np.pi * p.open_loop_frequency_hz * t)
         noise = self.rng.standard_normal((n, 2))
         code, done, rows = self._ticks(force, noise, i_open, n, log_buf)
+        if qlog.shape[0] >= rows:
+            # the logged stick angle is qpos at the row's tick, before its mj_step (exact copy)
+            qlog[:rows, 0] = log_buf[:rows, self._theta_col]
         if code == 0 and abs(self.st[DIS_TD]) <= 10.0:
             self._exchange()
         return ChunkResult(code, done, rows)
