@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import atexit
+import shutil
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -9,7 +11,26 @@ from typing import Any
 from twin.config import Scenario, load_scenario
 from twin.core.errors import ScenarioError
 
-__all__ = ["run"]
+__all__ = ["run", "temporary_run_dir"]
+
+_TEMPORARY: list[Path] = []
+
+
+def _remove_temporary() -> None:
+    for p in _TEMPORARY:
+        shutil.rmtree(p, ignore_errors=True)
+    _TEMPORARY.clear()
+
+
+atexit.register(_remove_temporary)
+
+
+def temporary_run_dir(prefix: str = "twin-") -> Path:
+    """A new run directory in the system's temporary folder, removed (with everything in it)
+    when the process exits."""
+    p = Path(tempfile.mkdtemp(prefix=prefix))
+    _TEMPORARY.append(p)
+    return p
 
 
 def run(
@@ -20,7 +41,9 @@ def run(
     """Run a scenario (name, path or :class:`Scenario`) and return its
     :class:`~twin.engine.run.RunOutcome` (``.summary``, ``.results``, ``.out_dir``).
 
-    Without ``out_dir`` the results go to a new temporary directory.
+    Without ``out_dir`` the results go to a new temporary directory
+    (:func:`temporary_run_dir`), which is removed when the Python process exits: read what you
+    need before, or give ``out_dir`` to keep the run.
     """
     from twin.engine.run import Run
     from twin.experiments import create_experiment
@@ -28,5 +51,5 @@ def run(
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, overrides)
     if isinstance(scenario, Scenario) and overrides:
         raise ScenarioError("overrides apply to scenario names or files, not Scenario objects")
-    out = Path(out_dir) if out_dir is not None else Path(tempfile.mkdtemp(prefix="twin-"))
+    out = Path(out_dir) if out_dir is not None else temporary_run_dir()
     return Run(create_experiment(sc)).run(out)

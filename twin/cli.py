@@ -282,6 +282,11 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     from twin.analysis.dut_calibration import DEFAULT_SPECS, calibrate_dut, data_from_results
     from twin.config import parse_overrides
 
+    start = {}
+    for k, v in parse_overrides(args.start).items():
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise TwinError(f"--start {k}={v!r}: must be a number (in the parameter's SI unit)")
+        start[k] = float(v)
     src = Path(args.source)
     if src.is_dir():
         data = data_from_results(src, args.station)
@@ -289,11 +294,6 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
         data = CalibrationData.from_csv(src)
     else:
         raise TwinError(f"source {str(src)!r}: must be a results directory or a .csv file")
-    start = {}
-    for k, v in parse_overrides(args.start).items():
-        if isinstance(v, bool) or not isinstance(v, int | float):
-            raise TwinError(f"--start {k}={v!r}: must be a number (in the parameter's SI unit)")
-        start[k] = float(v)
     res = calibrate_dut(args.model, data, start=start, method=args.method,
                         rng=np.random.default_rng(args.seed), max_evals=args.max_evals)  # fmt: skip
     out = Path(args.out) if args.out else (src if src.is_dir() else src.parent)

@@ -13,7 +13,6 @@ asserted by ``tests/physics/test_loader_safety.py``.
 
 from __future__ import annotations
 
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -114,10 +113,11 @@ def _run_case(
     switched by ``enabled_key``; returns the summary, the run directory, the first trip (or
     None) and the row fields both catalogues share."""
     from twin.api import run as run_scenario
+    from twin.api import temporary_run_dir
 
     ev = {"time_s": fault_time_s, **case.event}
     over = {**case.overrides, "events": [ev], enabled_key: supervisor}
-    out = Path(out_dir) if out_dir is not None else Path(tempfile.mkdtemp(prefix="twin-fault-"))
+    out = Path(out_dir) if out_dir is not None else temporary_run_dir("twin-fault-")
     s = run_scenario(base, over, out).summary
     trips = [e for e in s["trips"] if e["event"] == "trip"]
     first = trips[0] if trips else None

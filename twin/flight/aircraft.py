@@ -15,6 +15,7 @@ Units are converted here only: JSBSim's feet, slugs and psf become SI at this ed
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import os
 import re
@@ -37,12 +38,14 @@ SURFACES = ("elevator", "aileron", "rudder")
 
 def patched_aircraft_root(base: str = "f16") -> Path:
     """A JSBSim root (aircraft/, engine/, systems/) holding ``<base>_twin``, derived from the
-    installed ``<base>``; created once per process in a temporary folder."""
+    installed ``<base>``; created once per process in a temporary folder, removed when the
+    process exits."""
     src_root = Path(jsbsim.get_default_root_dir())
     src = src_root / "aircraft" / base
     if not (src / f"{base}.xml").exists():
         raise TwinError(f"JSBSim aircraft {base!r} not found under {src_root}")
     root = Path(tempfile.mkdtemp(prefix="twin-jsbsim-"))
+    atexit.register(shutil.rmtree, root, ignore_errors=True)
     (root / "aircraft").mkdir()
     for sub in ("engine", "systems"):
         if (src_root / sub).exists():

@@ -26,11 +26,12 @@ def is_terminal(stream: TextIO | None) -> bool:
 
 
 def run_bar(total: float, *, unit: str, desc: str, stream: TextIO | None = None,
-            delay_s: float = 2.0) -> tqdm:  # fmt: skip
+            delay_s: float = 2.0, min_interval_s: float = 0.2) -> tqdm:  # fmt: skip
     """A tqdm bar over ``total`` (``unit``), on ``stream`` (default stderr), disabled off a
-    terminal, shown after ``delay_s`` of wall time."""
+    terminal, shown after ``delay_s`` of wall time, redrawn at most every ``min_interval_s``."""
     stream = sys.stderr if stream is None else stream
     return tqdm(total=total, unit=unit, desc=desc, file=stream, delay=delay_s,
+                mininterval=min_interval_s,
                 disable=not is_terminal(stream), dynamic_ncols=True, leave=False,
                 bar_format="{desc} {percentage:3.0f}%|{bar}| {n:.3g}/{total:.3g} {unit} "
                            "[{elapsed}<{remaining}{postfix}]")  # fmt: skip
@@ -41,8 +42,9 @@ class RunProgress:
     (simulated over wall time) and the ETA; called by the run engine after every chunk."""
 
     def __init__(self, duration_s: float, desc: str = "run", stream: TextIO | None = None,
-                 delay_s: float = 2.0) -> None:  # fmt: skip
-        self.bar = run_bar(duration_s, unit="s sim", desc=desc, stream=stream, delay_s=delay_s)
+                 delay_s: float = 2.0, min_interval_s: float = 0.2) -> None:  # fmt: skip
+        self.bar = run_bar(duration_s, unit="s sim", desc=desc, stream=stream, delay_s=delay_s,
+                           min_interval_s=min_interval_s)  # fmt: skip
         self.t0 = time.perf_counter()
         self.last = 0.0
 
