@@ -109,7 +109,52 @@ def test_mp4_replay_renders_offscreen(mission_run, tmp_path):
     finally:
         gen.close()
     assert len(frames) == 10
+    assert tuple(meta["size"]) == (320, 180)  # --width and --height are the video's
     assert frames[5].std() > 5.0  # a scene, not a black frame
+
+
+def test_iron_bird_display_model_poses_the_recorded_state():
+    """The replay's aircraft layout has the physics model's joints, in the same order, so a
+    recorded qpos means the same there; only the stations' places differ."""
+    import mujoco
+
+    from twin.mjcf import load_model
+    from twin.viz.replay import STATION_LABELS, display_model
+
+    phys, disp = load_model("iron_bird"), display_model("iron_bird")
+    names = [[mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(m.njnt)]
+             for m in (phys, disp)]  # fmt: skip
+    assert names[0] == names[1] and phys.nq == disp.nq
+    np.testing.assert_array_equal(phys.jnt_qposadr, disp.jnt_qposadr)
+    d = mujoco.MjData(disp)
+    mujoco.mj_forward(disp, d)
+    centre = {}
+    for st in STATION_LABELS:
+        b = mujoco.mj_name2id(disp, mujoco.mjtObj.mjOBJ_BODY, f"{st}_surface")
+        centre[st] = d.xpos[b]
+    # as on the aircraft: flaperons ahead of the tails, left (+y) and right, rudder above
+    assert centre["ohl"][0] > centre["ihl"][0] + 2.0 and centre["ohr"][0] > centre["ihr"][0] + 2.0
+    assert centre["ohl"][1] > 2.0 > -2.0 > centre["ohr"][1]
+    assert centre["ihl"][1] > 0.0 > centre["ihr"][1]
+    assert centre["rud"][2] > centre["ihl"][2] + 0.5
+
+
+@pytest.mark.filterwarnings("ignore::ResourceWarning")
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
+def test_stick_runs_record_a_replay(tmp_path):
+    out = twin.run("stick-low-damping", {"run.duration_s": 0.5}, tmp_path / "s").out_dir
+    import h5py
+
+    res = twin.load_results(out)
+    with h5py.File(out / "replay.h5", "r") as f:
+        t, q = f["time"][()], f["qpos"][()]
+    assert q.shape == (len(t), 1) and len(t) >= 49  # 100 Hz over 0.5 s
+    i = np.searchsorted(res.time, t)
+    np.testing.assert_array_equal(res.time[i], t)
+    np.testing.assert_array_equal(q[:, 0], res["stick.theta"][i])  # the stick angle itself
+    assert np.ptp(q[:, 0]) > 0.05  # it moves
+    r = render_mp4(out, tmp_path / "stick.mp4", width=320, height=180, fps=20, max_frames=4)
+    assert r["frames"] == 4
 
 
 def test_live_view_follows_a_run(tmp_path):

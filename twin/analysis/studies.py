@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-__all__ = ["DUT_STEP_CASES", "dut_step_table", "format_table"]
+__all__ = ["DUT_STEP_CASES", "dut_step_table", "format_table", "results_write_cost"]
 
 #: [AL] 5.2 Figures 12b and 14: the DUT-step comparison, each with and without feed-forward.
 DUT_STEP_CASES: tuple[tuple[str, str, dict[str, Any]], ...] = (
@@ -59,3 +59,60 @@ def format_table(rows: list[dict[str, Any]]) -> str:
             f"{r['real_time_factor']:.1f} |"
         )
     return head + "\n".join(lines)
+
+
+#: (label, compression, dimension scales) of :func:`results_write_cost`
+WRITE_VARIANTS = (
+    ("plain (format 1.0 layout)", "none", False),
+    ("dimension scales", "none", True),
+    ("dimension scales + gzip", "gzip", True),
+)
+
+
+def results_write_cost(run_dir: str | Path, out_dir: str | Path, repeats: int = 5,
+                       chunk_rows: int = 2000) -> list[dict[str, Any]]:  # fmt: skip
+    """What ``results.h5``'s layout costs: the rows of a finished run written again by
+    :class:`~twin.io.results.ResultsWriter` in chunks of ``chunk_rows`` (as the engine streams
+    them), once per variant of :data:`WRITE_VARIANTS` per repeat, the variants alternated
+    within each repeat (a shared machine's load hits them alike). Per variant: the median and
+    minimum write time [s], the file size [bytes] and both as ratios to the first variant."""
+    import time
+
+    import h5py
+    import numpy as np
+
+    from twin.io.results import ResultsWriter, load_results
+
+    res = load_results(run_dir)
+    keys = list(res.channels)
+    with h5py.File(Path(run_dir) / "results.h5", "r") as f:
+        cols = [("", "time", "s", "simulation time")] + [
+            (k.split(".", 1)[0], k.split(".", 1)[1], res.units[k], res.descriptions[k])
+            for k in keys
+        ]
+        attrs = {k: v for k, v in f.attrs.items() if k not in ("status", "trips")}
+    data = np.column_stack([res.time, *(res.channels[k] for k in keys)])
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    times: dict[str, list[float]] = {v[0]: [] for v in WRITE_VARIANTS}
+    sizes: dict[str, int] = {}
+    for rep in range(repeats):
+        order = WRITE_VARIANTS if rep % 2 == 0 else WRITE_VARIANTS[::-1]
+        for label, comp, scales in order:
+            path = out / f"write-{comp}-{int(scales)}.h5"
+            t0 = time.perf_counter()
+            with ResultsWriter(path, cols, attrs, compression=comp,
+                               dimension_scales=scales) as w:  # fmt: skip
+                for i in range(0, len(data), chunk_rows):
+                    w.append(data[i : i + chunk_rows])
+            times[label].append(time.perf_counter() - t0)
+            sizes[label] = path.stat().st_size
+            path.unlink()
+    base_t = float(np.median(times[WRITE_VARIANTS[0][0]]))
+    base_b = sizes[WRITE_VARIANTS[0][0]]
+    return [{
+        "variant": label, "rows": len(data), "columns": len(cols),
+        "write_median_s": float(np.median(times[label])), "write_min_s": float(min(times[label])),
+        "size_bytes": sizes[label],
+        "time_ratio": float(np.median(times[label])) / base_t, "size_ratio": sizes[label] / base_b,
+    } for label, _, _ in WRITE_VARIANTS]  # fmt: skip

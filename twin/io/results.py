@@ -58,6 +58,9 @@ class ResultsWriter:
         HDF5 chunk length.
     compression : str
         A key of :data:`COMPRESSIONS` (``"none"``, ``"gzip"``).
+    dimension_scales : bool
+        Attach ``/time`` as every channel's dimension scale (default; off only to measure what
+        it costs, ``scripts/results_cost.py``).
     """
 
     def __init__(
@@ -67,6 +70,7 @@ class ResultsWriter:
         attrs: dict[str, Any] | None = None,
         chunk_rows: int = 4096,
         compression: str = "none",
+        dimension_scales: bool = True,
     ) -> None:
         if compression not in COMPRESSIONS:
             raise TwinError(f"compression {compression!r}: must be one of {list(COMPRESSIONS)}")
@@ -88,7 +92,8 @@ class ResultsWriter:
             ds.attrs["units"] = unit  # CF
             ds.attrs["long_name"] = desc
             self._dsets.append(ds)
-        _attach_time_scale(self._f)
+        if dimension_scales:
+            _attach_time_scale(self._f)
         self._f.attrs["format_version"] = FORMAT_VERSION
         self._f.attrs["compression"] = compression
         for k, v in (attrs or {}).items():

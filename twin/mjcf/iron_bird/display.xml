@@ -61,6 +61,8 @@
 
     <camera name="iron_bird" pos="-8.8 -6.2 6.0" xyaxes="0.632 -0.775 0 0.404 0.330 0.853"
             fovy="40"/>
+    <camera name="overview" pos="-12.5 -9.0 9.0" xyaxes="0.632 -0.775 0 0.404 0.330 0.853"
+            fovy="45"/>
     <camera name="top" pos="-0.5 0 13" xyaxes="0 -1 0 1 0 0"/>
   </worldbody>
 </mujoco>
