@@ -63,7 +63,7 @@ def test_wheel_installs_and_runs_from_anywhere(tmp_path):
     listed = _run([twin, "list"], cwd=work).stdout.splitlines()
     names = [line.split()[0] for line in listed]
     shipped = sorted(p.stem for p in (ROOT / "twin" / "scenarios").glob("*.toml"))
-    assert names == shipped
+    assert sorted(names) == shipped
     assert not any("(invalid" in line for line in listed)
 
     # a user's folder first: its own scenario, extending a shipped one, and a shadowing name

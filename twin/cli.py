@@ -608,9 +608,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_campaign_report)
     p = sub.add_parser("plot", help="plot a results directory")
     p.add_argument("dir")
-    p.add_argument("--out", help="PNG of the run's main figure (default in DIR); the other "
-                   "figures of the run (a mission's stations) go beside it as "
-                   "OUT-NAME.png")  # fmt: skip
+    p.add_argument("--out", help="file of the run's main figure (.png, .pdf, .svg, ...; default "
+                   "a PNG in DIR); the run's other figures (a mission's stations) go beside it "
+                   "as OUT-NAME.SUFFIX")  # fmt: skip
     p.set_defaults(func=_cmd_plot)
     p = sub.add_parser("export", help="one run's channels as CSV, MATLAB .mat or netCDF")
     p.add_argument("dir", help="results directory (or its results.h5)")

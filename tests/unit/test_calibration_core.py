@@ -323,3 +323,17 @@ def test_fit_rejects_bad_arguments(recording):
         fit(simulate, recording, specs(), method="nelder-mead", n_starts=2)
     with pytest.raises(ParameterError, match="expected CalibrationData"):
         fit(simulate, {"time_s": [0, 1]}, specs(), rng=rng)
+
+
+def test_parameters_at_bounds_are_reported(recording, fits):
+    """A search range that excludes the true gain leaves the fit on its upper bound, and the
+    result says so (``twin calibrate`` prints it); the free fit sits at no bound."""
+    assert fits["complex-rf"].at_bounds() == {}
+    narrow = [
+        ParameterSpec("gain_1_s", 1.0, 12.0, 6.0, "1/s", "servo gain K", log_scale=True),
+        specs()[1],
+    ]
+    res = fit(simulate, recording, narrow, rng=np.random.default_rng(0), **CRF_OPTIONS)
+    assert res.at_bounds() == {"gain_1_s": "upper"}
+    assert res.params["gain_1_s"] == pytest.approx(12.0, rel=1e-2)
+    assert res.to_dict()["at_bounds"] == {"gain_1_s": "upper"}

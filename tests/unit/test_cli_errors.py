@@ -42,7 +42,7 @@ def _bad_inputs(run_dir, tmp):
         (["campaign", "run", "no-such-campaign"], "unknown campaign"),
         (["campaign", "report", str(tmp / "nope")], "not a campaign directory"),
         (["plot", str(tmp / "nope")], "no run directory"),
-        (["plot", str(run_dir), "--out", str(tmp / "x.jpg")], "name a .png file"),
+        (["plot", str(run_dir), "--out", str(tmp / "x.xyz")], "a figure file ending in"),
         (["export", str(tmp / "nope"), "--csv", str(tmp / "x.csv")], "no results file"),
         (["export", str(run_dir), "--mat", str(tmp / "no" / "x.mat")], "no such folder"),
         (["export", str(run_dir), "--csv", str(tmp / "x.csv"), "--station", "sha"],

@@ -170,3 +170,23 @@ def test_live_view_follows_a_run(tmp_path):
         view.close()
     assert out.summary["status"] == "completed"
     assert view.updates >= 1
+
+
+STATION_PREFIXES = ("ihl", "ihr", "ohl", "ohr", "rud")
+
+
+def test_plot_out_is_where_the_figures_go_for_every_kind(mission_run, tmp_path):
+    from twin.cli import main
+
+    station = twin.run("ema-locked-step", {"run.duration_s": 0.01}, tmp_path / "st").out_dir
+    stick = twin.run("stick-low-damping", {"run.duration_s": 0.2}, tmp_path / "sk").out_dir
+    for run, name in ((station, "station"), (stick, "stick"), (mission_run, "mission")):
+        out = tmp_path / "figs" / f"{name}.png"
+        out.parent.mkdir(exist_ok=True)
+        assert main(["plot", str(run), "--out", str(out)]) == 0
+        assert out.stat().st_size > 10_000, name
+    made = sorted(p.name for p in (tmp_path / "figs").iterdir())
+    assert made == sorted(["station.png", "stick.png", "mission.png",
+                           *(f"mission-station_{s}.png" for s in STATION_PREFIXES)])  # fmt: skip
+    assert main(["plot", str(station), "--out", str(tmp_path / "figs" / "a.pdf")]) == 0
+    assert (tmp_path / "figs" / "a.pdf").read_bytes()[:4] == b"%PDF"

@@ -56,9 +56,9 @@ def _save(fig, path: Path, summ: dict, run_dir: Path, dpi: int = 100) -> Path:
 
 
 def _beside(out: Path | None, default: Path, name: str) -> Path:
-    """Where a run's secondary figure goes: beside ``out`` as ``<out stem>-<name>.png`` when
-    an output was given, else ``default``."""
-    return out.with_name(f"{out.stem}-{name}.png") if out is not None else default
+    """Where a run's secondary figure goes: beside ``out`` as ``<out stem>-<name><out suffix>``
+    when an output was given, else ``default``."""
+    return out.with_name(f"{out.stem}-{name}{out.suffix}") if out is not None else default
 
 
 def _mark_trips(axes, summ: dict, station: str, scale: float = 1.0) -> None:
@@ -176,8 +176,11 @@ def _check_run_dir(run_dir: Path, out: Path | None) -> None:
         if not (run_dir / name).is_file():
             raise TwinError(f"{run_dir}: no {name} (not a run directory of twin run)")
     if out is not None:
-        if out.suffix.lower() != ".png":
-            raise TwinError(f"--out {str(out)!r}: the figure is a PNG; name a .png file")
+        kinds = plt.figure().canvas.get_supported_filetypes()
+        plt.close("all")
+        if out.suffix.lower().lstrip(".") not in kinds:
+            raise TwinError(f"--out {str(out)!r}: name a figure file ending in one of "
+                            f"{', '.join('.' + k for k in sorted(kinds))}")  # fmt: skip
         if not out.parent.is_dir():
             raise TwinError(f"--out {str(out)!r}: no folder {str(out.parent)!r}")
 
