@@ -153,11 +153,14 @@ def _label_overlay(m, d, cam: int, width: int, height: int, model_name: str):
         geoms = [i for i, g in enumerate(names) if g.startswith(st + "_")]
         if not geoms:
             continue
-        p = d.geom_xpos[geoms].mean(axis=0) + np.array([0.0, 0.0, 0.55])
+        p = d.geom_xpos[geoms].mean(axis=0)
+        p[2] = d.geom_xpos[geoms, 2].max() + 0.35  # above the station's highest part
         c = mat.T @ (p - pos)  # camera frame: x right, y up, looking along -z
         if c[2] >= 0:
             continue
         u, v = width / 2 + f * c[0] / -c[2], height / 2 - f * c[1] / -c[2]
+        box = draw.textbbox((u, v), text, font=font, anchor="mb")
+        u += max(0.0, 4 - box[0]) - max(0.0, box[2] - (width - 4))  # keep it in the image
         box = draw.textbbox((u, v), text, font=font, anchor="mb")
         draw.rectangle((box[0] - 3, box[1] - 2, box[2] + 3, box[3] + 2), fill=(255, 255, 255, 200))
         draw.text((u, v), text, fill=(20, 20, 20, 255), font=font, anchor="mb")

@@ -59,7 +59,8 @@
       <attach model="sha_station_model" body="station_base" prefix="rud_"/>
     </frame>
 
-    <camera name="iron_bird" pos="-8.8 -6.2 6.0" xyaxes="0.632 -0.775 0 0.404 0.330 0.853"
+    <!-- behind and right of the aircraft, above: every station and the outline in view -->
+    <camera name="iron_bird" pos="-8.97 -7.42 7.76" xyaxes="0.664 -0.748 0 0.419 0.372 0.829"
             fovy="40"/>
     <camera name="overview" pos="-12.5 -9.0 9.0" xyaxes="0.632 -0.775 0 0.404 0.330 0.853"
             fovy="45"/>
