@@ -196,7 +196,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
         view = LiveView(sim.model, rate_hz=args.view_rate)
         log.warning(f"live view: {view.web_url}  (loopback only)")
-    bar = None if _quiet() else RunProgress(sc.run.duration_s, desc=sc.name)
+    # the experiment's own length (a mission adds its settling time to run.duration_s)
+    bar = None if _quiet() else RunProgress(sim.n_total * sim.dt, desc=sc.name)
     t2 = time.perf_counter()
     try:
         outcome = Run(sim, view=view, progress=bar).run(out)
