@@ -164,7 +164,7 @@ def write_table(rows: list[dict[str, Any]], path: str | Path) -> Path:
     text.to_csv(tmp, index=False)
     tmp.replace(path)
     if importlib.util.find_spec("pyarrow") is not None:
-        typed = _typed(pd.read_csv(path, dtype=str, keep_default_na=False))
+        typed = _typed(pd.read_csv(path, dtype=str, keep_default_na=False), json_cells=False)
         pq = path.with_suffix(".parquet")
         tmp = pq.with_name(f".{pq.name}.{os.getpid()}.tmp")
         typed.to_parquet(tmp, index=False)
@@ -172,9 +172,11 @@ def write_table(rows: list[dict[str, Any]], path: str | Path) -> Path:
     return path
 
 
-def _typed(df):
+def _typed(df, json_cells: bool = True):
     """Columns of text cells -> typed columns: a column whose filled cells all read as integers
-    is integer (nullable ``Int64``), as numbers float, else text; empty cells missing."""
+    is integer (nullable ``Int64``), as numbers float, else text; empty cells missing. A column
+    of mixed cells (a metric that is a list in some cases) holds each cell read as JSON, or with
+    ``json_cells`` False its text (Parquet columns have one type)."""
     import pandas as pd
 
     out = {}
@@ -187,7 +189,7 @@ def _typed(df):
             out[c] = col
         elif text.any():
             # mixed cells (a metric that is a list in some cases): each cell read as JSON
-            out[c] = [_json_cell(v) for v in col]
+            out[c] = [_json_cell(v) if json_cells else (v or None) for v in col]
         elif filled.str.fullmatch(r"[+-]?\d+").all() and len(filled):
             out[c] = pd.to_numeric(col.replace("", None)).astype("Int64")
         else:
