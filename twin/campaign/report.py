@@ -138,6 +138,7 @@ def _plot(
     units: dict[str, str],
     path: Path,
     title: str,
+    footer: str = "",
 ) -> Path:
     ok = [r for r in rows if r["status"] == "completed" and is_number(r[metric])]
     bad = [r for r in rows if is_failed(r["status"])]
@@ -171,9 +172,28 @@ def _plot(
     for ax in list(axes.flat)[n:]:
         ax.set_visible(False)
     fig.suptitle(title, fontsize=10)
+    if footer:
+        fig.text(0.005, 0.003, footer, fontsize=6.5, color="0.35", ha="left", va="bottom")
+        fig.get_layout_engine().set(rect=(0, 0.04, 1, 0.96))
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path
+
+
+def _footer(man: dict[str, Any]) -> str:
+    """Campaign, base scenario, date of the report and the twin's version (and commit)."""
+    import datetime as dt
+
+    from twin.io.provenance import versions
+
+    v = versions()
+    commit = v.get("git_commit", "")
+    short = commit[:12] + ("-dirty" if commit.endswith("-dirty") else "")
+    return "   |   ".join([
+        f"campaign {man['name']} on scenario {man['scenario']}",
+        dt.datetime.now(dt.UTC).strftime("report %Y-%m-%d %H:%M UTC"),
+        f"twin {v['twin']}" + (f" (commit {short})" if commit else ""),
+    ])  # fmt: skip
 
 
 def report_campaign(out_dir: str | Path, *, top: int = 5) -> CampaignReport:
@@ -271,10 +291,9 @@ def report_campaign(out_dir: str | Path, *, top: int = 5) -> CampaignReport:
                 name = re.sub(r"[^A-Za-z0-9_.-]+", "_", m)
                 title = f"{man['name']}: {m} against the swept parameters"
                 plots.append(
-                    _plot(
-                        m, man["grid"], rows, swept, units, rdir / f"sensitivity-{name}.png", title
-                    )
-                )
+                    _plot(m, man["grid"], rows, swept, units, rdir / f"sensitivity-{name}.png",
+                          title, _footer(man))
+                )  # fmt: skip
     for p in plots:
         lines.append(f"plot       {p}")
     text = "\n".join(lines)
