@@ -1,4 +1,4 @@
-"""The ``twin`` command line: list and run scenarios, plot results.
+"""The ``twin`` command line: list and run scenarios, plot, replay and export results.
 
 Every command ends with one line and an exit code on bad input or failure, never a traceback:
 
@@ -11,22 +11,30 @@ Every command ends with one line and an exit code on bad input or failure, never
 70    an internal error: one line, and the file the full traceback was written to
 130   interrupted by SIGINT (Ctrl-C); 143 by SIGTERM (a run keeps its data and a summary)
 ====  ==========================================================================================
+
+What the commands report goes through :mod:`logging` (logger ``twin``): ``-q`` keeps warnings
+and errors only, ``-v`` adds the timings of each stage. A run or replay that takes more than two
+seconds draws a progress bar on a terminal (stderr), never in a pipe or a log.
 """
 
 from __future__ import annotations
 
 import argparse
+import logging
 import math
 import os
 import sys
 import tempfile
+import time
 import traceback
 from pathlib import Path
 
 from twin.core.errors import TwinError, shown
 from twin.core.signals import interrupt_on_signals
 
-__all__ = ["main"]
+__all__ = ["build_parser", "format_summary", "main"]
+
+log = logging.getLogger("twin")
 
 EXIT_USAGE, EXIT_DIVERGED, EXIT_TRIPPED, EXIT_FAILED, EXIT_INTERNAL = 2, 3, 4, 5, 70
 EXIT_SIGNAL = {"SIGINT": 130, "SIGTERM": 143}
@@ -73,6 +81,39 @@ def number(lo: float | None = None, hi: float | None = None, *, integer: bool = 
 
     parse.__name__ = "integer" if integer else "number"
     return parse
+
+
+class _Console(logging.Handler):
+    """Plain messages: info and debug to stdout, warnings and errors to stderr (the streams
+    looked up at each message, so redirections and test captures are followed)."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        stream = sys.stderr if record.levelno >= logging.WARNING else sys.stdout
+        try:
+            stream.write(self.format(record) + "\n")
+            stream.flush()
+        except BrokenPipeError:
+            raise
+        except Exception:  # never let a message end a command
+            self.handleError(record)
+
+
+def _setup_logging(verbosity: int) -> None:
+    """``verbosity`` -1 (``-q``): warnings and errors; 0: info; 1 (``-v``): debug."""
+    if not any(isinstance(h, _Console) for h in log.handlers):
+        h = _Console()
+        h.setFormatter(logging.Formatter("%(message)s"))
+        log.addHandler(h)
+        log.propagate = False
+    log.setLevel({-1: logging.WARNING, 0: logging.INFO}.get(verbosity, logging.DEBUG))
+
+
+def _out(msg: str = "") -> None:
+    log.info(msg)
+
+
+def _quiet() -> bool:
+    return not log.isEnabledFor(logging.INFO)
 
 
 def _fmt(v: object) -> str:
@@ -207,16 +248,18 @@ def _fresh_dir(base: Path) -> Path:
     raise TwinError(f"{base}: 10000 numbered run directories exist; give --out")
 
 
-def _add_file(out: Path, name: str) -> None:
-    """List a file the CLI added to a run directory in its summary (so that --overwrite
-    removes it with the run)."""
+def _add_files(out: Path, names: list[str]) -> None:
+    """List files the CLI added to a run directory (its figures) in the run's summary, so that
+    --overwrite removes them with the run."""
     from twin.io.rundir import write_json_atomic
     from twin.io.summary import read_summary
 
     try:
         summ = read_summary(out)
-        if name not in summ.get("files", []):
-            summ["files"] = [*summ.get("files", []), name]
+        files = summ.get("files", [])
+        new = [n for n in names if n not in files and not n.startswith(".")]
+        if new and isinstance(files, list):
+            summ["files"] = [*files, *new]
             write_json_atomic(out / "summary.json", summ)
     except (OSError, ValueError, TwinError):
         pass
@@ -237,9 +280,12 @@ def _exit_code(summary: dict) -> int:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from twin.config import load_scenario
+    from twin.engine.run import Run
     from twin.experiments import create_experiment
+    from twin.io.progress import RunProgress
     from twin.viz.plots import plot_run
 
+    t0 = time.perf_counter()
     sc = load_scenario(args.scenario, args.set)
     if args.out:
         out = Path(args.out)
@@ -248,32 +294,46 @@ def _cmd_run(args: argparse.Namespace) -> int:
         if not args.overwrite:
             fresh = _fresh_dir(out)
             if fresh != out:
-                print(f"note       {out} holds a run: writing {fresh} (--overwrite replaces it)")
+                _out(f"note       {out} holds a run: writing {fresh} (--overwrite replaces it)")
             out = fresh
+    log.debug(f"scenario   {sc.name} ({sc.kind}, stations {', '.join(sc.station_names)}) from "
+              f"{sc.source}, resolved in {time.perf_counter() - t0:.3g} s")  # fmt: skip
+    t1 = time.perf_counter()
     sim = create_experiment(sc)
+    log.debug(f"built      {type(sim).__name__} in {time.perf_counter() - t1:.3g} s")
     view = None
     if args.view:
         from twin.viz.meshcat_view import LiveView
 
         view = LiveView(sim.model, rate_hz=args.view_rate)
-        print(f"live view: {view.web_url}  (loopback only)", flush=True)
+        log.warning(f"live view: {view.web_url}  (loopback only)")
+    # the experiment's own length (a mission adds its settling time to run.duration_s)
+    bar = None if _quiet() else RunProgress(sim.n_total * sim.dt, desc=sc.name)
+    t2 = time.perf_counter()
     try:
-        outcome = sim.run(out, view=view, overwrite=args.overwrite)
+        outcome = Run(sim, view=view, progress=bar).run(out, overwrite=args.overwrite)
     finally:
+        if bar is not None:
+            bar.close()
         if view is not None:
-            print(f"live view: {view.updates} updates")
+            _out(f"live view: {view.updates} updates")
             view.close()
+    log.debug(f"ran        {time.perf_counter() - t2:.3g} s (compiled loop loaded or compiled, "
+              "stepping, results, summary)")  # fmt: skip
     summ = outcome.summary
-    print(format_summary(summ))
+    _out(format_summary(summ))
     lines = [f"\nresults    {out / 'results.h5'}", f"summary    {out / 'summary.json'}"]
     if summ["status"] in ("completed", "tripped", "diverged", "interrupted"):
+        t3 = time.perf_counter()
+        before = set(os.listdir(out))
         try:
             png = plot_run(out)
-            _add_file(out, png.name)
+            _add_files(out, sorted(set(os.listdir(out)) - before) or [png.name])
             lines.append(f"plot       {png}")
         except (TwinError, OSError, KeyError, ValueError) as e:
             lines.append(f"plot       not made: {_line(e)}")
-    print("\n".join(lines))
+        log.debug(f"plotted    in {time.perf_counter() - t3:.3g} s")
+    _out("\n".join(lines))
     code = _exit_code(summ)
     if code:
         print(f"{summ['status']}: {summ['message']}", file=sys.stderr)
@@ -324,6 +384,7 @@ def _out_file(path: str, suffix: str) -> Path:
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
+    from twin.io.progress import run_bar
     from twin.viz.replay import export_html, render_mp4
 
     if not args.mp4 and not args.html:
@@ -332,13 +393,26 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     mp4 = _out_file(args.mp4, ".mp4") if args.mp4 else None
     html = _out_file(args.html, ".html") if args.html else None
     if mp4 is not None:
-        r = render_mp4(run_dir, mp4, width=args.width, height=args.height, fps=args.fps,
-                       camera=args.camera, slowdown=args.slowdown)  # fmt: skip
-        print(
-            f"mp4        {r['path']}: {r['frames']} frames, rendered at {r['render_fps']:.1f} fps"
-        )
+        bar = None
+        if not _quiet():
+            bar = run_bar(0, unit="frames", desc="replay")
+
+        def frames(k: int, n: int) -> None:
+            if bar is not None:
+                bar.total = n
+                bar.update(k - bar.n)
+
+        try:
+            r = render_mp4(run_dir, mp4, width=args.width, height=args.height,
+                           fps=args.fps, camera=args.camera, slowdown=args.slowdown,
+                           progress=frames)  # fmt: skip
+        finally:
+            if bar is not None:
+                bar.close()
+        _out(f"mp4        {r['path']}: {r['frames']} frames of {r['width']}x{r['height']} "
+             f"px, rendered at {r['render_fps']:.1f} fps")  # fmt: skip
     if html is not None:
-        print(f"html       {export_html(run_dir, html, fps=args.fps)}")
+        _out(f"html       {export_html(run_dir, html, fps=args.fps)}")
     return 0
 
 
@@ -346,14 +420,28 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     from twin.viz.plots import plot_run
 
     run_dir = _run_dir(args.dir)
-    out = _out_file(args.out, ".png") if args.out else None
+    before = set(os.listdir(run_dir))
     try:
-        png = plot_run(run_dir, out)
+        png = plot_run(run_dir, args.out)
     except KeyError as e:
         raise TwinError(f"{run_dir}: its results lack channel {e}: not a whole run") from None
-    if out is None:
-        _add_file(run_dir, png.name)
-    print(png)
+    if args.out is None:
+        _add_files(run_dir, sorted(set(os.listdir(run_dir)) - before))
+    _out(str(png))
+    return 0
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from twin.io.export import export_results
+    from twin.io.results import load_results
+
+    fmt, path = next((f, getattr(args, f)) for f in ("csv", "mat", "netcdf") if getattr(args, f))
+    channels = [c for item in args.channels or [] for c in item.split(",") if c]
+    res = load_results(args.dir, lazy=True)  # a missing or broken file: one line
+    res.select(channels, args.station)  # unknown names: one line, before any file is made
+    p = export_results(res, fmt, path, channels, args.station)
+    n = len(res.select(channels, args.station))
+    _out(f"{fmt:<10} {p}: time and {n} channels, {len(res.time)} rows")
     return 0
 
 
@@ -366,6 +454,12 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     from twin.analysis.dut_calibration import DEFAULT_SPECS, calibrate_dut, data_from_results
     from twin.config import parse_overrides
 
+    start = {}
+    for k, v in parse_overrides(args.start).items():
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise TwinError(f"--start {k}={shown(v)}: must be a finite number (in the "
+                            "parameter's SI unit)")  # fmt: skip
+        start[k] = float(v)
     src = Path(args.source)
     if src.is_dir():
         _run_dir(args.source)
@@ -378,28 +472,57 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
         data = CalibrationData.from_csv(src)
     else:
         raise TwinError(f"source {shown(str(src))}: must be a results directory or a .csv file")
-    start = {}
-    for k, v in parse_overrides(args.start).items():
-        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-            raise TwinError(f"--start {k}={shown(v)}: must be a finite number")
-        start[k] = float(v)
     res = calibrate_dut(args.model, data, start=start, method=args.method,
                         rng=np.random.default_rng(args.seed), max_evals=args.max_evals)  # fmt: skip
     out = Path(args.out) if args.out else (src if src.is_dir() else src.parent)
     out.mkdir(parents=True, exist_ok=True)
     (out / "calibration.json").write_text(json.dumps(res.to_dict(), indent=2, default=float))
     png = res.plot(out / "calibration.png")
-    print(f"calibration of the {args.model.upper()} model by {res.method}: {res.nfev} simulations")
-    print(f"{'parameter':<26} {'initial':>12} {'fitted':>12}  unit")
+    _out(f"calibration of the {args.model.upper()} model by {res.method}: {res.nfev} simulations")
+    if res.success:
+        _out(f"optimiser  converged ({res.message})")
+    elif res.nfev >= args.max_evals:
+        log.warning(f"optimiser  stopped on its budget of --max-evals {args.max_evals} "
+                    f"simulations before converging ({res.message})")  # fmt: skip
+    else:
+        log.warning(f"optimiser  did not converge ({res.message})")
+    bounds = res.at_bounds()
+    specs = {s.name: s for s in res.specs}
+    _out(f"{'parameter':<26} {'initial':>12} {'fitted':>12} {'lower':>12} {'upper':>12}  unit")
     units = {s.name: s.unit for s in DEFAULT_SPECS[args.model]}
     for k, v in res.params.items():
-        print(f"{k:<26} {res.initial_params[k]:12.5g} {v:12.5g}  {units.get(k, '')}")
-    print(
+        mark = f"  AT {bounds[k].upper()} BOUND" if k in bounds else ""
+        _out(f"{k:<26} {res.initial_params[k]:12.5g} {v:12.5g} {specs[k].lower:12.5g} "
+             f"{specs[k].upper:12.5g}  {units.get(k, '')}{mark}")  # fmt: skip
+    if bounds:
+        log.warning(f"at bounds  {', '.join(f'{k} ({b})' for k, b in bounds.items())}: not "
+                    "identified by this record, or the search range is too narrow")  # fmt: skip
+    else:
+        _out("at bounds  none")
+    _out(
         f"RMS position error: initial {res.initial_rms_error_m:.4g} m -> fitted "
         f"{res.rms_error_m:.4g} m (peak residual {np.max(np.abs(res.residual_m)):.4g} m)"
     )
-    print(f"\nresult     {out / 'calibration.json'}\nplot       {png}")
+    _out(f"\nresult     {out / 'calibration.json'}\nplot       {png}")
     return 0
+
+
+def _figure_footer(scenario: str) -> str:
+    """The footer of an analysis figure: scenario, date, twin version (and commit)."""
+    import datetime as dt
+
+    from twin.io.provenance import versions
+
+    v = versions()
+    commit = v.get("git_commit", "")
+    short = commit[:12] + ("-dirty" if commit.endswith("-dirty") else "")
+    return "   |   ".join(
+        [
+            f"scenario {scenario}",
+            dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
+            f"twin {v['twin']}" + (f" (commit {short})" if commit else ""),
+        ]
+    )
 
 
 def _cmd_analyze_linear(args: argparse.Namespace) -> int:
@@ -425,15 +548,15 @@ def _cmd_analyze_linear(args: argparse.Namespace) -> int:
     op = operating_point(p, args.load_pressure, args.speed)
     mech = station_mechanics(sc)
     kp = sc.controller.proportional_gain_1_n
-    print(
+    _out(
         f"station {sc.station} (scenario {sc.name}), operating point P_L = "
         f"{args.load_pressure:g} Pa, v = {args.speed:g} m/s"
     )
-    print(
+    _out(
         f"  spool {op.spool:.4g}, K_q {op.kq_m3_s:.4g} m^3/s, K_c {op.kc_m3_s_pa:.4g} "
         f"m^3/(s Pa), K_v {op.kv_n:.4g} N, w_s {op.ws_rad_s:.4g} rad/s, V {op.volume_m3:.4g} m^3"
     )
-    print(
+    _out(
         f"\n{'model':<8} {'gain [1/N]':>11} {'GM [dB]':>8} {'f_pc [Hz]':>9} {'PM [deg]':>9} "
         f"{'f_gc [Hz]':>9} {'BW [Hz]':>8}"
     )
@@ -445,7 +568,7 @@ def _cmd_analyze_linear(args: argparse.Namespace) -> int:
                          ("design", design_gain(sc, load_pressure_pa=args.load_pressure,
                                                 piston_speed_m_s=args.speed, model=model,
                                                 phase_margin_deg=args.phase_margin))):  # fmt: skip
-            print(
+            _out(
                 f"{model + ' ' + label:<8} {m.gain_1_n:11.4g} {m.gain_margin_db:8.2f} "
                 f"{m.phase_crossover_hz:9.1f} {m.phase_margin_deg:9.2f} "
                 f"{m.gain_crossover_hz:9.1f} {m.bandwidth_hz:8.1f}"
@@ -453,8 +576,9 @@ def _cmd_analyze_linear(args: argparse.Namespace) -> int:
         curves.append((f"{model} model, K_p = {kp:.3g} 1/N", F_HZ, kp * plant))
     out = _out_file(args.out, ".png") if args.out else Path("runs") / f"linear-{sc.name}.png"
     out.parent.mkdir(parents=True, exist_ok=True)
-    bode_figure(curves, out, title=f"open loop L = K_p F/u, {sc.station}")
-    print(f"\nBode plot  {out}")
+    bode_figure(curves, out, title=f"open loop L = K_p F/u, {sc.station}", margins=True,
+                footer=_figure_footer(sc.name))  # fmt: skip
+    _out(f"\nBode plot  {out}")
     return 0
 
 
@@ -484,10 +608,10 @@ def _cmd_analyze_sweep(args: argparse.Namespace) -> int:
                for m in ("al", "twin")}  # fmt: skip
         at = disturbance_response(sc.hydraulics, freqs, kp, mech=mech)
         what = "closed-loop disturbance F/v [N s/m]"
-    print(f"{args.scenario}: {what}, nonlinear twin (stepped sine) against the twin's linear model")
-    print(f"{'f [Hz]':>8} {'|G| [dB]':>9} {'phase':>8} {'d|G| [dB]':>9} {'dphase':>8}")
+    _out(f"{args.scenario}: {what}, nonlinear twin (stepped sine) against the twin's linear model")
+    _out(f"{'f [Hz]':>8} {'|G| [dB]':>9} {'phase':>8} {'d|G| [dB]':>9} {'dphase':>8}")
     for f, g, lv in zip(freqs, r.response, at, strict=True):
-        print(
+        _out(
             f"{f:8.1f} {20 * np.log10(abs(g)):9.2f} {np.degrees(np.angle(g)):8.2f} "
             f"{20 * np.log10(abs(g) / abs(lv)):9.2f} {np.degrees(np.angle(g / lv)):8.2f}"
         )
@@ -495,8 +619,9 @@ def _cmd_analyze_sweep(args: argparse.Namespace) -> int:
     out.parent.mkdir(parents=True, exist_ok=True)
     bode_figure([(f"linear, {m} model", F_HZ, v) for m, v in lin.items()], out,
                 title=f"{sc.name}: {what}",
-                points=[("nonlinear twin (stepped sine)", freqs, r.response)])  # fmt: skip
-    print(f"\nBode plot  {out}")
+                points=[("nonlinear twin (stepped sine)", freqs, r.response)],
+                footer=_figure_footer(sc.name))  # fmt: skip
+    _out(f"\nBode plot  {out}")
     return 0
 
 
@@ -506,44 +631,42 @@ def _cmd_campaign_run(args: argparse.Namespace) -> int:
     camp = load_campaign(args.file)
     out = Path(args.out) if args.out else Path("runs") / f"campaign-{camp.name}"
     n_failed = sum(bool(c.error) for c in camp.cases)
-    print(f"campaign   {camp.name}: {len(camp.cases)} cases of {camp.scenario} over "
+    _out(f"campaign   {camp.name}: {len(camp.cases)} cases of {camp.scenario} over "
           f"{', '.join(camp.swept)}" + (f" ({n_failed} rejected by the scenario)" if n_failed
                                           else ""))  # fmt: skip
     if args.dry_run:
         for c in camp.cases:
             vals = ", ".join(f"{k}={v!r}" for k, v in c.params.items())
-            print(f"{c.case_id}  {vals}" + (f"  [error: {c.error}]" if c.error else ""))
+            _out(f"{c.case_id}  {vals}" + (f"  [error: {c.error}]" if c.error else ""))
         return 0
     r = run_campaign(camp, out, workers=args.workers, scheduler=args.scheduler,
                      retry_failed=args.retry_failed, progress=sys.stderr,
                      tls_ca_file=args.tls_ca_file, tls_cert=args.tls_cert,
                      tls_key=args.tls_key, insecure=args.insecure)  # fmt: skip
-    print(
+    _out(
         f"ran        {len(r.executed)} cases ({len(r.failed)} failed) on {r.workers} workers; "
         f"skipped {len(r.skipped_completed)} completed and {len(r.skipped_failed)} failed"
         + ("" if args.retry_failed or not r.skipped_failed else " (--retry-failed runs them)")
     )
     if r.executed and r.cases_s > 0:
-        print(f"time       {r.cases_s:.3g} s for the cases ({r.cases_per_minute:.0f} cases/min), "
+        _out(f"time       {r.cases_s:.3g} s for the cases ({r.cases_per_minute:.0f} cases/min), "
               f"{r.startup_s:.3g} s cluster start, {r.wall_s:.3g} s in all")  # fmt: skip
     if r.stale_dirs:
-        print(
+        _out(
             f"note       {len(r.stale_dirs)} case directories in {out / 'cases'} belong to no "
             "case of this campaign file (other parameters): left there, not in the table"
         )
     for m in r.missing_metrics:
-        print(f"warning: metric {m!r} is in no completed case's summary.json", file=sys.stderr)
+        log.warning(f"warning: metric {m!r} is in no completed case's summary.json")
     if r.table_error:
-        print(f"table      not written: {r.table_error}")
+        _out(f"table      not written: {r.table_error}")
     else:
-        print(f"table      {r.table_path}\nreport     twin campaign report {out}")
+        _out(f"table      {r.table_path}\nreport     twin campaign report {out}")
     if r.stopped:
-        print(f"stopped: {r.stopped}; free space and run the same command again to resume",
-              file=sys.stderr)  # fmt: skip
+        log.warning(f"stopped: {r.stopped}; free space and run the same command again to resume")
         return EXIT_FAILED
     if r.interrupted:
-        print(f"interrupted by {r.signal_name}: run the same command again to resume",
-              file=sys.stderr)  # fmt: skip
+        log.warning(f"interrupted by {r.signal_name}: run the same command again to resume")
         return EXIT_SIGNAL.get(r.signal_name, 130)
     return 0
 
@@ -551,16 +674,38 @@ def _cmd_campaign_run(args: argparse.Namespace) -> int:
 def _cmd_campaign_report(args: argparse.Namespace) -> int:
     from twin.campaign import report_campaign
 
-    print(report_campaign(args.dir, top=args.top).text)
+    _out(report_campaign(args.dir, top=args.top).text)
     return 0
+
+
+def _verbosity_options() -> argparse.ArgumentParser:
+    """-q/-v, taken before or after the subcommand (``twin -q run ...``, ``twin run ... -q``)."""
+    common = argparse.ArgumentParser(add_help=False)
+    g = common.add_mutually_exclusive_group()
+    g.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS,
+                   help="warnings and errors only (no summary, no progress bar)")  # fmt: skip
+    g.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS,
+                   help="also the timings of each stage")  # fmt: skip
+    return common
+
+
+class _Sub:
+    """``add_subparsers`` whose parsers all take -q/-v."""
+
+    def __init__(self, sub, common) -> None:
+        self.sub, self.common = sub, common
+
+    def add_parser(self, name: str, **kw) -> argparse.ArgumentParser:
+        return self.sub.add_parser(name, parents=[self.common], **kw)
 
 
 _SET_HELP = "override a scenario value, e.g. --set run.duration_s=0.2 (repeatable)"
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = _Parser(prog="twin", description="Iron Bird digital twin")
-    sub = ap.add_subparsers(dest="command", required=True)
+    common = _verbosity_options()
+    ap = _Parser(prog="twin", description="Iron Bird digital twin", parents=[common])
+    sub = _Sub(ap.add_subparsers(dest="command", required=True), common)
     p = sub.add_parser("list", help="list the scenarios")
     p.set_defaults(func=_cmd_list)
     p = sub.add_parser(
@@ -589,9 +734,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("dir")
     p.add_argument("--mp4", help="MP4 file to write")
     p.add_argument("--html", help="self-contained meshcat HTML animation to write")
-    p.add_argument("--width", type=number(16, 7680, integer=True, unit="px"), default=640)
-    p.add_argument("--height", type=number(16, 4320, integer=True, unit="px"), default=360)
-    p.add_argument("--fps", type=number(0, 240, open_lo=True, unit="1/s"), default=30.0)
+    p.add_argument("--width", type=number(64, 4096, integer=True, unit="px"), default=960,
+                   help="width of the video [px]: the scene and the signal panel "
+                   "beside it")  # fmt: skip
+    p.add_argument("--height", type=number(64, 4096, integer=True, unit="px"), default=540,
+                   help="height of the video [px]")  # fmt: skip
+    p.add_argument("--fps", type=number(0, 240, open_lo=True, unit="1/s"), default=30.0,
+                   help="frames per second of the video")  # fmt: skip
     p.add_argument("--camera", help="MJCF camera name (e.g. overview, side_view)")
     p.add_argument("--slowdown", type=number(0.001, 1000), default=1.0, help="2 = half speed")
     p.set_defaults(func=_cmd_replay)
@@ -613,7 +762,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="where calibration.json and calibration.png go")
     p.set_defaults(func=_cmd_calibrate)
     an = sub.add_parser("analyze", help="linear analysis and frequency response")
-    asub = an.add_subparsers(dest="analysis", required=True)
+    asub = _Sub(an.add_subparsers(dest="analysis", required=True), common)
     p = asub.add_parser("linear", help="linearised station: gains, margins, design, Bode PNG")
     p.add_argument("target", help="scenario name/path or station (e.g. ema_station)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=_SET_HELP)
@@ -634,9 +783,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="Bode PNG path")
     p.set_defaults(func=_cmd_analyze_sweep)
     cp = sub.add_parser("campaign", help="parameter sweeps and Monte Carlo runs (Dask)")
-    csub = cp.add_subparsers(dest="campaign_command", required=True)
+    csub = _Sub(cp.add_subparsers(dest="campaign_command", required=True), common)
     p = csub.add_parser("run", help="run (or resume) the cases of a campaign file")
-    p.add_argument("file", help="campaign TOML file (see campaigns/)")
+    p.add_argument(
+        "file",
+        help="campaign TOML file, or the name of a shipped one "
+        "(ema-force-loop-tolerances, mission-flight-envelope)",
+    )
     p.add_argument("--workers", type=number(1, 256, integer=True),
                    help="local worker processes (default: one per core)")  # fmt: skip
     p.add_argument(
@@ -662,8 +815,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_campaign_report)
     p = sub.add_parser("plot", help="plot a results directory")
     p.add_argument("dir")
-    p.add_argument("--out", help="PNG file (default DIR/<scenario>.png)")
+    p.add_argument("--out", help="file of the run's main figure (.png, .pdf, .svg, ...; default "
+                   "a PNG in DIR); the run's other figures (a mission's stations) go beside it "
+                   "as OUT-NAME.SUFFIX")  # fmt: skip
     p.set_defaults(func=_cmd_plot)
+    p = sub.add_parser("export", help="one run's channels as CSV, MATLAB .mat or netCDF")
+    p.add_argument("dir", help="results directory (or its results.h5)")
+    fmt = p.add_mutually_exclusive_group(required=True)
+    fmt.add_argument("--csv", metavar="FILE", help="CSV: time and channel columns 'KEY [UNIT]'")
+    fmt.add_argument("--mat", metavar="FILE", help="MATLAB .mat: time, one struct per station, "
+                     "units")  # fmt: skip
+    fmt.add_argument("--netcdf", metavar="FILE", help="netCDF-4: a group per station")
+    p.add_argument("--channels", nargs="+", metavar="NAME",
+                   help="channels to export (ema.force_meas, or force_meas with --station); "
+                   "default every channel")  # fmt: skip
+    p.add_argument("--station", help="only this station's channels (short names)")
+    p.set_defaults(func=_cmd_export)
     return ap
 
 
@@ -691,6 +858,8 @@ def main(argv: list[str] | None = None) -> int:
                 if "\0" in a:
                     raise UsageError(f"argument {shown(a)}: holds a NUL byte")
             args = build_parser().parse_args(argv)
+            _setup_logging(-1 if getattr(args, "quiet", False)
+                           else int(getattr(args, "verbose", False)))  # fmt: skip
             return args.func(args)
     except TwinError as e:
         print(f"error: {_line(e)}", file=sys.stderr)

@@ -104,10 +104,9 @@ def test_scheduler_addresses_are_tls_or_explicitly_insecure(tmp_path, capsys):
         scheduler_security("tls://127.0.0.1:8786", **missing)
     with pytest.raises(CampaignError, match="scheme 'ws'"):
         scheduler_security("ws://127.0.0.1:8786")
-    p = subprocess.run([sys.executable, "-m", "twin", "campaign", "run", "campaigns/"
-                        "ema-force-loop-tolerances.toml", "--scheduler", "tcp://127.0.0.1:1"],
-                       capture_output=True, text=True, timeout=300,
-                       cwd=Path(__file__).resolve().parents[2])  # fmt: skip
+    p = subprocess.run([sys.executable, "-m", "twin", "campaign", "run",
+                        "ema-force-loop-tolerances", "--scheduler", "tcp://127.0.0.1:1"],
+                       capture_output=True, text=True, timeout=300, cwd=tmp_path)  # fmt: skip
     assert p.returncode == 2 and p.stderr.count("\n") == 1, p.stderr
     assert "--insecure" in p.stderr
 

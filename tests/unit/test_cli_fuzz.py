@@ -472,7 +472,7 @@ def _argv(draw, sub: str, ws: Path, cwd: Path) -> list[str]:
         argv += _set_args(draw, sc) + _out_arg(draw, ws, cwd, ".png")
         return [*argv, "--frequencies", "300"]
     if sub == "campaign-run":
-        shipped = sorted((ROOT / "campaigns").glob("*.toml"))
+        shipped = sorted((ROOT / "twin" / "campaigns").glob("*.toml"))
         base = draw(st.sampled_from(shipped)).read_text()
         p = cwd / "c.toml"
         kind = draw(st.sampled_from(["keep", "mutate", "grid", "samples", "fifo"]))

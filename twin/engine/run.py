@@ -10,10 +10,11 @@ writes ``summary.json`` whatever the ending.
 from __future__ import annotations
 
 import contextlib
+import datetime as _dt
 import errno
-import platform
 import time as _time
 import traceback
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,7 +26,8 @@ import numpy as np
 from twin.core.errors import TwinError
 from twin.core.signals import deferred_signals, interrupt_on_signals
 from twin.engine.experiment import Experiment
-from twin.io.results import ResultsWriter, ensure_space, load_results
+from twin.io.provenance import versions
+from twin.io.results import FORMAT_VERSION, ResultsWriter, ensure_space, load_results
 from twin.io.rundir import RunDirectory, disk_full, write_json_in_place
 from twin.io.summary import write_summary
 from twin.io.triplog import TripLog
@@ -102,11 +104,15 @@ class Run:
         Built experiment (:func:`twin.experiments.create_experiment`).
     view : optional
         A live view (:class:`twin.viz.meshcat_view.LiveView`) updated after chunks.
+    progress : callable, optional
+        Called after every chunk with the simulated time reached [s] (the CLI's progress bar).
     """
 
-    def __init__(self, experiment: Experiment, view: Any = None) -> None:
+    def __init__(self, experiment: Experiment, view: Any = None,
+                 progress: Callable[[float], None] | None = None) -> None:  # fmt: skip
         self.exp = experiment
         self.view = view
+        self.progress = progress
 
     def _mujoco_warning(self) -> str:
         data = self.exp.data
@@ -157,7 +163,9 @@ class Run:
             "seed": sc.run.seed,
             "stations": ",".join(exp.station_names),
             **exp.attrs(),
+            **{f"version_{k}": v for k, v in versions().items()},
         }
+        self._started = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M:%S UTC")
         status, message = "completed", ""
         self.trip_log = TripLog(out / "trips.jsonl", station=exp.trip_station)
         t_reached = exp.k * exp.dt
@@ -169,7 +177,8 @@ class Run:
             with interrupt_on_signals():
                 exp.prepare(log_buf)  # load (or compile) the compiled loop before the clock
                 qlog = np.zeros((0, exp.model.nq))
-                writer = ResultsWriter(out / "results.h5", cols, attrs)
+                writer = ResultsWriter(out / "results.h5", cols, attrs,
+                                       compression=exp.compression)  # fmt: skip
                 if exp.replay_model:
                     replay = _Replay(out / "replay.h5", exp.model, exp.replay_model,
                                      ",".join(exp.station_names))  # fmt: skip
@@ -192,6 +201,8 @@ class Run:
                         replay.append(rows[sel, 0], qlog[sel])
                     if self.view is not None:
                         self.view.maybe_update(t_reached, exp.data, exp.live_loads())
+                    if self.progress is not None:
+                        self.progress(t_reached)
                     self._collect_trips()
                     if r.code != 0:
                         status, message = "diverged", exp.divergence(r, t_reached)
@@ -259,17 +270,15 @@ class Run:
             "kind": sc.kind,
             "status": status,
             "message": message,
+            "started_utc": self._started,
             "sim_time_s": t_reached,
             "duration_s": sc.run.duration_s,
             "wall_time_s": wall,
             "real_time_factor": t_reached / wall if wall > 0 else float("nan"),
             "metrics": {},
             "trips": self.trip_log.entries,
-            "versions": {
-                "mujoco": mujoco.__version__,
-                "numpy": np.__version__,
-                "python": platform.python_version(),
-            },
+            "versions": versions(),
+            "results_format_version": FORMAT_VERSION,
             "scenario_parameters": sc.to_dict(),
             "files": files,
         }

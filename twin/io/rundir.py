@@ -280,7 +280,7 @@ class RunDirectory:
             self._reserve()
             write_json_atomic(p / "summary.json", clean_json({
                 "scenario": self.scenario, "status": "running", "pid": os.getpid(),
-                "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+                "started_utc": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
                 "message": "the run is in progress (or was killed: no process holds it)",
                 **self.about,
             }), reserve=SUMMARY_RESERVE)  # fmt: skip
@@ -392,7 +392,7 @@ def repair_run(path: str | Path) -> list[str]:
             summ["status"] = "killed"
             summ["message"] = ("killed while running (no summary of its end); its files hold "
                                "the rows up to the last flush")  # fmt: skip
-        summ["repaired_utc"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+        summ["repaired_utc"] = time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())
         summ["repaired_files"] = done
         try:
             write_json_atomic(sp, summ)
