@@ -63,20 +63,21 @@ def number(lo: float | None = None, hi: float | None = None, *, integer: bool = 
     hi]`` with ``open_lo``)."""
     u = f" {unit}" if unit else ""
 
-    def parse(text: str):
+    def parse(raw: str):
+        text = raw if raw.isprintable() and 0 < len(raw) <= 40 else shown(raw)
         try:
-            v = int(text, 10) if integer else float(text)
+            v = int(raw, 10) if integer else float(raw)
         except ValueError:
             raise argparse.ArgumentTypeError(
-                f"{shown(text)}: not {'an integer' if integer else 'a number'}"
+                f"{text}: not {'an integer' if integer else 'a number'}"
             ) from None
         if not integer and not math.isfinite(v):
-            raise argparse.ArgumentTypeError(f"{shown(text)}: must be finite")
+            raise argparse.ArgumentTypeError(f"{text}: must be finite")
         if lo is not None and (v <= lo if open_lo else v < lo):
             op = ">" if open_lo else ">="
-            raise argparse.ArgumentTypeError(f"{shown(text)}{u}: must be {op} {lo:g}{u}")
+            raise argparse.ArgumentTypeError(f"{text}{u}: must be {op} {lo:g}{u}")
         if hi is not None and v > hi:
-            raise argparse.ArgumentTypeError(f"{shown(text)}{u}: must be <= {hi:g}{u}")
+            raise argparse.ArgumentTypeError(f"{text}{u}: must be <= {hi:g}{u}")
         return v
 
     parse.__name__ = "integer" if integer else "number"
@@ -364,7 +365,7 @@ def _run_dir(path: str) -> Path:
 
     p = Path(path)
     if not p.exists():
-        raise TwinError(f"{p}: no such run directory")
+        raise TwinError(f"no run directory {str(p)!r}")
     if not p.is_dir():
         raise TwinError(f"{p}: not a directory (give a run's results directory)")
     if run_state(p)["status"] == "empty":
@@ -457,7 +458,7 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     start = {}
     for k, v in parse_overrides(args.start).items():
         if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-            raise TwinError(f"--start {k}={shown(v)}: must be a finite number (in the "
+            raise TwinError(f"--start {k}={shown(v)}: must be a number (finite, in the "
                             "parameter's SI unit)")  # fmt: skip
         start[k] = float(v)
     src = Path(args.source)

@@ -32,7 +32,8 @@ def _bad_inputs(run_dir, tmp):
         (["replay", str(tmp / "nope"), "--mp4", str(tmp / "x.mp4")], "no run directory"),
         (["replay", str(run_dir)], "give --mp4 FILE"),
         (["replay", str(run_dir), "--mp4", str(tmp / "x.mp4"), "--width", "641"], "--width 641"),
-        (["replay", str(run_dir), "--mp4", str(tmp / "x.mp4"), "--fps", "0"], "--fps 0"),
+        (["replay", str(run_dir), "--mp4", str(tmp / "x.mp4"), "--fps", "0"],
+         "argument --fps: 0 1/s: must be > 0"),
         (["calibrate", str(run_dir), "--model", "ema", "--start", "rotor_inertia_kg_m2=abc"],
          "--start rotor_inertia_kg_m2='abc': must be a number"),
         (["calibrate", str(tmp / "nope"), "--model", "ema"], "must be a results directory"),
@@ -65,11 +66,9 @@ def test_every_subcommand_fails_on_one_line(run_dir, tmp_path, capsys):
 
 @pytest.mark.parametrize("argv", [["run"], ["calibrate", "x"], ["export", "d"], ["frobnicate"]])
 def test_argument_errors_exit_2_without_traceback(argv, capsys):
-    with pytest.raises(SystemExit) as e:
-        main(argv)
-    assert e.value.code == 2
+    assert main(argv) == 2
     err = capsys.readouterr().err
-    assert "Traceback" not in err and "error:" in err.splitlines()[-1]
+    assert "Traceback" not in err and err.count("\n") == 1 and err.startswith("error: ")
 
 
 def test_quiet_and_verbose(tmp_path, capsys):

@@ -21,6 +21,11 @@ __all__ = [
 ]
 
 
+#: Physics steps a chunk may have (assumed: a chunk's per-step arrays, a few doubles a step,
+#: stay below ~100 MB; at the 0.1 ms base rate that is 200 s a chunk).
+MAX_CHUNK_STEPS = 2_000_000
+
+
 @dataclass(frozen=True)
 class RunParams(ParamSet):
     """Clock and logging of a run."""
@@ -65,6 +70,13 @@ class RunParams(ParamSet):
             self._fail(
                 "control_dt_s",
                 f"must be a whole multiple of physics_dt_s = {self.physics_dt_s!r} s",
+            )
+        steps = self.chunk_s / self.physics_dt_s
+        if steps > MAX_CHUNK_STEPS * (1 + 1e-9):
+            self._fail(
+                "physics_dt_s",
+                f"gives {steps:.3g} steps per chunk of chunk_s = {self.chunk_s!r} s, at most "
+                f"{MAX_CHUNK_STEPS:.0e} (a chunk's arrays are sized by its steps): lower chunk_s",
             )
         log_ratio = 1.0 / (self.log_rate_hz * self.physics_dt_s)
         if abs(log_ratio - round(log_ratio)) > 1e-6 * log_ratio or round(log_ratio) < 1:

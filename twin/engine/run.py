@@ -26,6 +26,7 @@ import numpy as np
 from twin.core.errors import TwinError
 from twin.core.signals import deferred_signals, interrupt_on_signals
 from twin.engine.experiment import Experiment
+from twin.io.h5open import LIBVER
 from twin.io.provenance import versions
 from twin.io.results import FORMAT_VERSION, ResultsWriter, ensure_space, load_results
 from twin.io.rundir import RunDirectory, disk_full, write_json_in_place
@@ -55,7 +56,7 @@ class _Replay:
     def __init__(self, path: Path, model: mujoco.MjModel, part: str, stations: str) -> None:
         self.nq = model.nq
         self.path = path
-        f = self.f = h5py.File(path, "w", libver="latest")
+        f = self.f = h5py.File(path, "w", libver=LIBVER)
         f.create_dataset("time", shape=(0,), maxshape=(None,), chunks=(256,), dtype="f8")
         f.create_dataset("qpos", shape=(0, self.nq), maxshape=(None, self.nq),
                          chunks=(256, self.nq), dtype="f8")  # fmt: skip

@@ -20,8 +20,20 @@ import h5py
 
 from twin.core.errors import TwinError
 
-__all__ = ["clear_write_flags", "lookup3", "open_h5", "superblock_flags", "write_flags_set"]
+__all__ = [
+    "LIBVER",
+    "clear_write_flags",
+    "lookup3",
+    "open_h5",
+    "superblock_flags",
+    "write_flags_set",
+]
 
+#: HDF5 format bounds of the files the twin writes: the 1.10 format, the oldest that has
+#: single-writer/multiple-reader mode. HDF5 2.0's "latest" writes dimension-scale references in
+#: a form that HDF5 1.10 tools (h5dump 1.10, MATLAB releases built on 1.10) cannot read
+#: (h5dump 1.10.8 crashes on /time); the 1.10 format opens in every HDF5 since 1.10.
+LIBVER = ("v110", "v110")
 #: metadata read attempts of a SWMR reader (HDF5's default is 100, with back-off: minutes)
 SWMR_READ_ATTEMPTS = 10
 

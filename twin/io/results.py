@@ -30,7 +30,7 @@ import h5py
 import numpy as np
 
 from twin.core.errors import TwinError
-from twin.io.h5open import open_h5, superblock_flags
+from twin.io.h5open import LIBVER, open_h5, superblock_flags
 from twin.io.rundir import repair_if_killed
 from twin.io.summary import read_summary
 
@@ -102,7 +102,7 @@ class ResultsWriter:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         # a chunk cache of two chunks per dataset: the writer only ever touches the last chunk,
         # and HDF5's default (1 MiB per dataset) would hold ~50 MiB of finished chunks
-        self._f = h5py.File(self.path, "w", libver="latest", rdcc_nbytes=2 * 8 * chunk_rows)
+        self._f = h5py.File(self.path, "w", libver=LIBVER, rdcc_nbytes=2 * 8 * chunk_rows)
         self._dsets = []
         filters = COMPRESSIONS[compression]
         for group, name, unit, desc in columns:

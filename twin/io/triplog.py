@@ -10,6 +10,8 @@ from typing import Any
 import h5py
 import numpy as np
 
+from twin.io.h5open import LIBVER
+
 __all__ = ["TripLog"]
 
 
@@ -59,6 +61,6 @@ class TripLog:
 
     def store(self, results_path: Path, status: str) -> None:
         """The run's status and every entry as attributes of its results file."""
-        with h5py.File(results_path, "a", libver="latest") as f:
+        with h5py.File(results_path, "a", libver=LIBVER) as f:
             f.attrs["status"] = status
             f.attrs["trips"] = json.dumps(self.entries)
