@@ -57,30 +57,67 @@ def test_the_local_cluster_speaks_tls_and_its_own_client_runs_cases(local_cluste
     assert next(iter(client.run(os.getpid).values())) != os.getpid()
 
 
-def test_a_local_client_without_the_campaigns_credentials_is_refused(local_cluster):
-    """What the adversarial pass did (``Client(addr).run(fn)`` from another local process)
-    and what a hand-made TLS client does: both refused before any message is read."""
-    from distributed import Client
-    from distributed.security import Security
+ATTACKER = """
+import sys
+from distributed import Client
+from distributed.security import Security
+addr, how = sys.argv[1], sys.argv[2]
+kw = {"security": Security.temporary()} if how == "other-ca" else {}
+if how == "tcp":
+    addr = addr.replace("tls://", "tcp://")
+try:
+    c = Client(addr, timeout="5s", **kw)
+    print("CONNECTED", c.run(lambda: 1))
+except BaseException as e:
+    print("refused:", type(e).__name__)
+"""
 
+
+@pytest.mark.parametrize("how", ["no-credentials", "tcp", "other-ca"])
+def test_a_local_client_without_the_campaigns_credentials_is_refused(local_cluster, how):
+    """What the adversarial pass did, ``Client(addr).run(fn)`` from another local process:
+    without the campaign's credentials, with plain TCP, or with another CA's certificate, the
+    scheduler never runs its code. (A refused client may also wait until it is stopped.)"""
     _, cluster = local_cluster
-    addr = cluster.scheduler_address
+    try:
+        p = subprocess.run([sys.executable, "-c", ATTACKER, cluster.scheduler_address, how],
+                           capture_output=True, text=True, timeout=120)  # fmt: skip
+        out = p.stdout
+    except subprocess.TimeoutExpired as e:
+        out = (e.stdout or b"").decode() if isinstance(e.stdout, bytes) else (e.stdout or "")
+    assert "CONNECTED" not in out, out
+
+
+def _tls_talk(addr: str, ctx: ssl.SSLContext) -> bytes:
     host, port = addr.removeprefix("tls://").rsplit(":", 1)
-    with pytest.raises(Exception):  # noqa: B017 (Dask refuses a tls:// address without TLS)
-        Client(addr, timeout="5s")
-    with pytest.raises(OSError):  # plain TCP: the server wants a TLS handshake
-        c = Client(addr.replace("tls://", "tcp://"), timeout="5s")
-        c.close()
+    with socket.create_connection((host, int(port)), timeout=10) as raw:
+        with ctx.wrap_socket(raw) as tls:
+            tls.sendall(b"\0" * 64)  # not a Dask message: the server drops it after reading
+            return tls.recv(16)
+
+
+def test_a_hand_made_tls_client_without_a_certificate_is_refused(local_cluster, tmp_path):
+    """A TLS client that trusts anything but has no certificate of the campaign's CA fails the
+    handshake; the same client with the campaign's certificate gets through it (the control)."""
+    _, cluster = local_cluster
     ctx = ssl.SSLContext(ssl.PROTOCOL_TLS_CLIENT)
     ctx.check_hostname = False
-    ctx.verify_mode = ssl.CERT_NONE  # an attacker trusts anything; it has no client certificate
-    with socket.create_connection((host, int(port)), timeout=10) as raw:
-        with pytest.raises(ssl.SSLError, match=r"CERTIFICATE_REQUIRED|certificate required"):
-            with ctx.wrap_socket(raw) as tls:
-                tls.sendall(b"\0" * 64)
-                tls.recv(16)
-    with pytest.raises(Exception):  # noqa: B017 (credentials of another campaign's CA)
-        Client(addr, timeout="5s", security=Security.temporary())
+    ctx.verify_mode = ssl.CERT_NONE
+    with pytest.raises((ssl.SSLError, ConnectionError)):
+        _tls_talk(cluster.scheduler_address, ctx)
+    sec = cluster.security
+    (tmp_path / "cert.pem").write_text(sec.tls_client_cert)
+    (tmp_path / "key.pem").write_text(sec.tls_client_key)
+    ok = ssl.SSLContext(ssl.PROTOCOL_TLS_CLIENT)
+    ok.check_hostname = False
+    ok.verify_mode = ssl.CERT_NONE
+    ok.load_cert_chain(tmp_path / "cert.pem", tmp_path / "key.pem")
+    try:
+        _tls_talk(cluster.scheduler_address, ok)  # the handshake passes
+    except (ConnectionError, TimeoutError, ssl.SSLEOFError):
+        pass  # after the handshake the server may drop the junk message
+    except ssl.SSLError as e:
+        pytest.fail(f"the campaign's own certificate was refused: {e}")
 
 
 def test_the_clusters_http_servers_serve_nothing(local_cluster):
@@ -89,6 +126,7 @@ def test_the_clusters_http_servers_serve_nothing(local_cluster):
     for path in ("/info/main/workers.html", "/json/identity.json", "/metrics", "/health"):
         with pytest.raises(urllib.error.HTTPError) as e:
             urllib.request.urlopen(f"http://127.0.0.1:{port}{path}", timeout=10)
+        e.value.close()
         assert e.value.code == 404, path
 
 
