@@ -106,21 +106,26 @@ def test_noise_shows_in_the_current_not_in_the_tracking(runs):
 
 
 def test_too_large_gains_drive_the_amplifier_into_a_limit_cycle(runs):
-    """[CL] Fig 17: with Kp 4e6, Kd 4e3 the error dynamics are unstable; the current limit
-    bounds it to a chatter at the amplifier's limit."""
+    """[CL] Fig 17: with Kp 1e6, Kd 600 (outside the stable region the discretised error
+    dynamics predicts; tests/physics/test_loader_phenomena.py) the error grows until the
+    current limit bounds it to a chatter at the amplifier's limit (measured 9.5 A RMS)."""
     m = runs["stick-large-gains"].summary["metrics"]
     assert m["current_rms_a"] > 0.7 * 12.0
 
 
 def test_mismatched_passive_feel_tracks_poorly_with_high_current(runs, tmp_path):
-    """[CL]: plant feel half of what eq. 5 assumes (no friction compensation, which would
-    absorb the mismatch): measured 224 mrad RMS and 8.1 A RMS against 24 mrad and 1.4 A
-    matched."""
-    matched = twin.run("stick-mismatched-feel", {"loader.plant_feel_factor": 1.0},
+    """[CL]: the loader's stick with 8 times the aircraft stick's K1, K2 and C (the inversion
+    knowing it): under the 60 N push the motor would need up to 30 A to cancel the stiffer
+    springs; at its 12 A limit the stick falls behind. Measured 83 mrad RMS and 9.1 A RMS
+    (55 % of the time at the limit) against 1.0 mrad and 6.5 A matched."""
+    matched = twin.run("stick-mismatched-feel", {"stick.k1_n_m_rad": 30.0,
+                                                 "stick.k2_n_m_rad3": 5.0,
+                                                 "stick.damping_n_m_s_rad": 4.0},
                        tmp_path).summary["metrics"]  # fmt: skip
     bad = runs["stick-mismatched-feel"].summary["metrics"]
-    assert bad["tracking_error_rms_rad"] > 4.0 * matched["tracking_error_rms_rad"]
-    assert bad["current_rms_a"] > 3.0 * matched["current_rms_a"]
+    assert bad["tracking_error_rms_rad"] > 20.0 * matched["tracking_error_rms_rad"]
+    assert bad["current_rms_a"] > 1.2 * matched["current_rms_a"]
+    assert bad["current_peak_a"] == pytest.approx(12.0) and matched["current_peak_a"] < 12.0
 
 
 def _friction_errors(res, fric):

@@ -28,7 +28,10 @@ the trim point). Integrated at the control step (semi-implicit Euler); it gives
 :math:`v = \ddot\theta_d - K_d\dot E - K_p E`,
 :math:`i = (J v + K_2\theta^3 + K_1\theta + C\dot\theta - T_{pilot} + \hat T_{fric})/(N K_t)`,
 saturated at the amplifier's limit, with measured :math:`\theta` (LVDT), :math:`\dot\theta` (its
-filtered derivative) and :math:`T_{pilot}` (grip force sensor times the grip arm).
+filtered derivative) and :math:`T_{pilot}` (grip force sensor times the grip arm). Here
+:math:`K_1, K_2, C` are the plant's own (the loader's stick hardware, :class:`StickParams`) and
+:math:`K_{1d}, K_{2d}, C_d` the aircraft stick's (:class:`ModelStickParams`): when they differ
+([CL]: mismatched passive feel) the motor supplies the difference.
 
 **Friction estimates**: a look-up table :math:`\hat T(\dot\theta)` identified open loop
 (:func:`identify_friction_table`), or a frictional-torque observer (a disturbance observer in the
@@ -102,7 +105,10 @@ __all__ = [
 
 @dataclass(frozen=True)
 class StickParams(ParamSet):
-    """The active stick's drive and passive feel (the plant)."""
+    """The active stick (the plant, the loader's hardware): its drive and its own passive feel
+    K1, K2, C. The inversion of [CL] eq. 5 uses these values (the loader knows its stick);
+    the feel it renders is :class:`ModelStickParams`' (the aircraft's). [CL]'s "mismatched
+    passive feel" is this stick's K1, K2, C differing from the aircraft stick's."""
 
     k1_n_m_rad: float = param(30.0, "N m/rad", "[CL] eq. 4: K1 = 30", ge=0.0)
     k2_n_m_rad3: float = param(5.0, "N m/rad^3", "[CL] eq. 4: K2 = 5", ge=0.0)
@@ -136,9 +142,10 @@ class ModelStickParams(ParamSet):
     """The aircraft stick to follow ([CL] eqs. 1, 2; light aircraft: JSBSim c172p)."""
 
     inertia_kg_m2: float = param(0.058, "kg m^2", "assumed: = the plant's J", gt=0.0)
-    k1_n_m_rad: float = param(30.0, "N m/rad", "[CL]: the plant's feel", ge=0.0)
-    k2_n_m_rad3: float = param(5.0, "N m/rad^3", "[CL]", ge=0.0)
-    damping_n_m_s_rad: float = param(4.0, "N m s/rad", "[CL]", ge=0.0)
+    k1_n_m_rad: float = param(30.0, "N m/rad", "[CL] eq. 4: the aircraft stick's K1 (= the "
+                              "plant's: matched feel)", ge=0.0)  # fmt: skip
+    k2_n_m_rad3: float = param(5.0, "N m/rad^3", "[CL] eq. 4: K2 (matched)", ge=0.0)
+    damping_n_m_s_rad: float = param(4.0, "N m s/rad", "[CL] eq. 4: C (matched)", ge=0.0)
     gearing: float = param(0.8, "rad/rad", "assumed: G, elevator per stick angle", gt=0.0)
     elevator_area_m2: float = param(1.35, "m^2", "assumed: c172p-class elevator", gt=0.0)
     elevator_chord_m: float = param(0.4, "m", "assumed", gt=0.0)
@@ -164,10 +171,6 @@ class DIControllerParams(ParamSet):
     rate_filter_hz: float = param(150.0, "Hz", "assumed: LVDT derivative filter", gt=0.0)
     mode: str = param("closed_loop", "", "'open_loop': current from the scenario profile",
                       kind=str, choices=("closed_loop", "open_loop"))  # fmt: skip
-    plant_feel_factor: float = param(
-        1.0, "1", "scenario: the real plant's K1, K2 and C are this times those the controller "
-        "assumes in eq. 5 (1 = matched; [CL]: mismatched passive feel)", gt=0.0,
-    )  # fmt: skip
 
 
 # packed rows ---------------------------------------------------------------------------

@@ -111,9 +111,9 @@ N_DIC = 3  # number of friction compensation codes
 
 # dynamic-inversion controller parameters (DI_*)
 DI_J = 0  # kg m^2: plant inertia at the stick (MuJoCo)
-DI_K1 = 1  # N m/rad: plant K1 the controller assumes
-DI_K2 = 2  # N m/rad^3: plant K2 the controller assumes
-DI_C = 3  # N m s/rad: plant C the controller assumes
+DI_K1 = 1  # N m/rad: plant K1 in the inversion (eq. 5: the loader knows its stick)
+DI_K2 = 2  # N m/rad^3: plant K2 in the inversion
+DI_C = 3  # N m s/rad: plant C in the inversion
 DI_KTN = 4  # N m/A: K_t N at the stick
 DI_IMAX = 5  # A: amplifier current limit
 DI_ARM = 6  # m: grip arm
@@ -138,8 +138,8 @@ DI_TS = 24  # N m: static friction
 DI_TC = 25  # N m: Coulomb friction
 DI_WS = 26  # rad/s: Stribeck velocity
 DI_VSM = 27  # rad/s: Stribeck smoothing velocity
-DI_PK1 = 28  # N m/rad: plant's own K1 (passive feel)
-DI_PK2 = 29  # N m/rad^3: plant's own K2 (passive feel)
+DI_PK1 = 28  # N m/rad: plant's own K1 (its passive feel, applied to MuJoCo)
+DI_PK2 = 29  # N m/rad^3: plant's own K2 (its passive feel, applied to MuJoCo)
 DI_TDMAX = 30  # rad: model stick travel (the plant's hard stops, twin/mjcf/stick)
 N_DI = 31  # length of the dynamic-inversion controller parameters row
 

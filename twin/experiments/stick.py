@@ -98,8 +98,7 @@ class StickExperiment(Experiment):
         self.dof = int(m.jnt_dofadr[j])
         stick, fric = st.stick, st.friction
         m.dof_armature[self.dof] = stick.motor_inertia_kg_m2 * stick.gear_ratio**2
-        m.dof_damping[self.dof] = (stick.damping_n_m_s_rad * st.loader.plant_feel_factor
-                                   + fric.viscous_n_m_s_rad)  # fmt: skip
+        m.dof_damping[self.dof] = stick.damping_n_m_s_rad + fric.viscous_n_m_s_rad
         m.dof_frictionloss[self.dof] = fric.coulomb_n_m
         self.data = d = mujoco.MjData(m)
         # MuJoCo 4.0.1 caches a configuration-independent mass matrix at compile time: a
