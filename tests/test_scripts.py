@@ -13,6 +13,7 @@ ARGS = {
     "memory_soak.py": ["--duration", "4"],
     "campaign_bench.py": ["--cases", "4", "--duration-s", "0.05"],
     "fault_table.py": ["--out", "out", "--no-baseline", "--all"],
+    "loader_phenomena.py": ["out", "--quick"],
 }
 
 

@@ -1,5 +1,6 @@
-"""Pilot control loader ([CL], issue 7, partial): passive stick against K1, K2 and the inertia;
-model following by dynamic inversion; friction estimates; noise and gain robustness."""
+"""Pilot control loader ([CL], issue 7): passive stick against K1, K2 and the inertia;
+model following by dynamic inversion; friction estimates; noise and gain robustness; the
+phenomena measured against predictions are in test_loader_phenomena.py (issue 18)."""
 
 import mujoco
 import numpy as np
@@ -159,9 +160,10 @@ def test_friction_estimates_coulomb_right_stiction_less_so(tmp_path, comp):
 
 def test_low_elevator_damping_short_push_ends_in_a_limit_cycle(tmp_path):
     """[CL] Figs 4 to 8: with no damping in the model's elevator and stick, a short push leaves
-    the model oscillating (decaying only through the aircraft coupling, about 1 % per second)
-    and the current-limited plant in a closed limit cycle. The chaos [CL] reports before the
-    cycle is not seen in the twin."""
+    the model oscillating (decaying only through the aircraft loop, about 1 % per second) and
+    the current-limited plant in a periodic cycle at its limit. The transient before it is
+    not chaotic (tests/physics/test_loader_phenomena.py: line spectrum, no divergence of
+    nearby runs, a one-point Poincare section)."""
     res = twin.run("stick-low-damping", out_dir=tmp_path).results
     t, th = res.time, res["stick.theta"]
     early = 0.5 * np.ptp(th[(t > 1.0) & (t < 2.0)])
