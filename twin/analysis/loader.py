@@ -1,5 +1,8 @@
-r"""The control loader's phenomena measured ([CL], SPEC 3): the stability of its error dynamics,
-the oscillations after a short push, mismatched passive feel, and analytic checks.
+r"""The control loader's predictions ([CL], SPEC 3): its loop at the loop rate and the
+stability of the error dynamics, the limit cycle the current limit holds, the model stick's
+oscillation after a push (describing functions with the aircraft loop), and the measures and
+analytic values the checks use. The twin runs they are compared with are in
+:mod:`twin.analysis.loader_study`.
 
 Equation page
 -------------
@@ -19,23 +22,31 @@ exactly linear, :math:`s_{k+1} = A s_k + B u_k` with :math:`u = (\theta_d, \dot\
 error dynamics is stable where the spectral radius :math:`\rho(A) < 1` ([CL] Fig. 17).
 
 **The current limit** bounds an unstable loop: the error grows until the current saturates,
-then oscillates at the limit. Broken at the saturation, the loop is :math:`i_{cmd} =
--G(z)\,i`; a describing function :math:`N(a)` of the saturation gives a limit cycle where
-:math:`G(e^{j\omega h}) = -1/N(a)` (:func:`saturation_df`).
+then oscillates at the limit. Broken at the amplifier, the loop is :math:`i_{cmd} = L(z)\,i`
+(:meth:`LoaderLoop.current_loop`; closed and unsaturated, :math:`1 - L = 0`); with the
+saturation's describing function :math:`N(a)` (:func:`saturation_df`) a limit cycle is where
+:math:`L(e^{j\omega h}) = 1/N(a)`, real and above 1 (:func:`saturated_cycle`). A plant
+following a model sine of amplitude :math:`A` under the limit: :math:`i_{cmd} = R\,A/(1 -
+N(a)L)` with :math:`a = |i_{cmd}|`, R the command per model sine with the current broken
+(:meth:`LoaderLoop.under_limit`).
 
 **The model stick after a push** ([CL] Figs. 4 to 11): the aircraft stick
 :math:`J_d\ddot\theta_d + c\,\dot\theta_d + K_{1d}\theta_d + K_{2d}\theta_d^3 + K_a\theta_d =
 -G^2\bar qS_ec_eK_{h\alpha}\alpha_t` with :math:`c = C_d + G^2\bar qS_ec_eK_{h\dot\delta}` and
 :math:`K_a = G^2\bar qS_ec_eK_{h\delta}`; the aircraft loop :math:`\alpha_t = H(j\omega)G\theta_d`
-(JSBSim's c172p through the frame exchange, measured by :func:`aircraft_loop`). Harmonic
+(the tail's angle of attack relative to the trim, downwash included, from JSBSim's c172p
+through the twin's frame exchange, measured by :func:`aircraft_loop`). Harmonic
 balance with the cubic's describing function :math:`K_{2d}\theta^3 \to \tfrac34K_{2d}A^2\theta`:
 
 .. math::
    J_d\omega^2 = K_{1d} + K_a + \tfrac34K_{2d}A^2 + k_H(\omega), \qquad
    c + c_H(\omega) = 0 \text{ for a limit cycle}
 
-with :math:`k_H + j\omega c_H = G^2\bar qS_ec_eK_{h\alpha}(1 - d\epsilon/d\alpha)H(j\omega)`; off
-a limit cycle the oscillation decays (or grows) at :math:`\sigma = (c + c_H)/(2J_d)`.
+with :math:`k_H + j\omega c_H = G^2\bar qS_ec_eK_{h\alpha}H(j\omega)`; off a limit cycle the
+oscillation decays (or grows) at :math:`\sigma = (c + c_H)/(2J_d)`. Undamped (:math:`c = 0`),
+a rectangular push of torque T and duration :math:`T_p` leaves the amplitude
+:math:`2(T/K)|\sin(\omega T_p/2)|` (:func:`pulse_amplitude`, the model stick's stops as an
+inelastic clamp).
 """
 
 from __future__ import annotations
