@@ -16,6 +16,7 @@ import pytest
 from twin.analysis import loader as la
 from twin.analysis import loader_study as ls
 from twin.config import load_scenario
+from twin.controllers.loader import MODEL_STICK_TRAVEL_RAD
 
 
 @pytest.fixture(scope="module")
@@ -121,6 +122,18 @@ def test_damping_sweep_against_the_describing_function(kh, cd, force):
         # the plant under the current limit: 5 % (friction, not in the describing function)
         assert r["plant_late_rad"] == pytest.approx(r["plant_pred_rad"], rel=0.05)
         assert (r["saturated_late"] > 0.3) == r["saturated_pred"] == (force > 20.0)
+
+
+def test_the_describing_function_finds_no_limit_cycle_within_the_stops():
+    """The aircraft loop damps the undamped stick mode (c_H = +1.0e-3 N m s/rad at 6.42 Hz)
+    up to 8.73 Hz, where its phase crosses zero; the hardening cubic would bring the stick
+    there only at 4.6 rad, beyond the 0.35 rad stops: no amplitude within them balances the
+    damping, so no limit cycle, only the slowly decaying oscillation the sweep measures."""
+    sc = load_scenario("stick-low-damping")
+    assert la.model_stick_prediction(sc, 0.1).aircraft_damping_n_m_s_rad > 0.0
+    lc = la.limit_cycle_search(sc)
+    assert lc["frequency_hz"] > lc["stick_frequency_hz"]
+    assert lc["amplitude_rad"] > MODEL_STICK_TRAVEL_RAD
 
 
 @pytest.fixture(scope="module")

@@ -76,6 +76,7 @@ __all__ = [
     "dominant_frequency",
     "growth_rate",
     "harmonic",
+    "limit_cycle_search",
     "line_spectrum_fraction",
     "loader_loop",
     "log_decrement_damping",
@@ -428,6 +429,9 @@ def aircraft_loop(scenario: Any, f_hz: float, amplitude_rad: float, periods: int
     """
     from twin.flight.light_aircraft import LightAircraft
 
+    if not (f_hz > 0.0 and amplitude_rad > 0.0):
+        raise ParameterError(f"aircraft loop at f_hz = {f_hz} Hz, amplitude_rad = "
+                             f"{amplitude_rad} rad: both must be > 0")  # fmt: skip
     st = scenario.stations[0]
     fl, ms = st.loader_flight, st.model_stick
     dt = scenario.run.physics_dt_s
@@ -707,3 +711,26 @@ def harmonic(t: np.ndarray, x: np.ndarray, f_hz: float) -> complex:
     a = np.column_stack([np.sin(w * t), np.cos(w * t), np.ones_like(t), tc])
     s, c, _, _ = np.linalg.lstsq(a, x, rcond=None)[0]
     return complex(s, c)
+
+
+def limit_cycle_search(scenario: Any, f_lo_hz: float = 6.0, f_hi_hz: float = 12.0,
+                       amplitude_rad: float = 0.1) -> dict[str, float]:  # fmt: skip
+    """Where the describing function could put a limit cycle of the undamped model stick:
+    the frequency [Hz] at which the aircraft loop's damping c_H changes sign (between
+    ``f_lo_hz`` and ``f_hi_hz``) and the amplitude [rad] at which the cubic spring would
+    bring the stick mode to it, :math:`\\tfrac34K_{2d}A^2 = J_d\\omega^2 - K_{1d} - K_a - k_H`
+    (with structural damping c > 0 no amplitude balances: none exists at all)."""
+    f = float(scipy.optimize.brentq(lambda x: aircraft_loop(scenario, x, amplitude_rad).imag,
+                                    f_lo_hz, f_hi_hz, xtol=1e-3))  # fmt: skip
+    p0 = model_stick_prediction(scenario, amplitude_rad)
+    ms = scenario.stations[0].model_stick
+    k_alpha = (ms.gearing**2 * p0.qbar_pa * ms.elevator_area_m2 * ms.elevator_chord_m
+               * ms.kh_alpha_1_rad)  # fmt: skip
+    # K1d + K_a: the predicted stiffness less the aircraft loop's and the cubic's parts
+    k_lin = (p0.stiffness_n_m_rad - k_alpha * p0.aircraft_loop.real
+             - 0.75 * ms.k2_n_m_rad3 * amplitude_rad**2)  # fmt: skip
+    w = 2 * math.pi * f
+    h = aircraft_loop(scenario, f, amplitude_rad)
+    need = ms.inertia_kg_m2 * w * w - k_lin - k_alpha * h.real
+    amp = math.sqrt(need / (0.75 * ms.k2_n_m_rad3)) if need > 0 and ms.k2_n_m_rad3 > 0 else math.inf
+    return {"frequency_hz": f, "amplitude_rad": amp, "stick_frequency_hz": p0.frequency_hz}

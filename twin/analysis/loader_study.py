@@ -31,6 +31,7 @@ from twin.analysis.loader import (
     dominant_frequency,
     growth_rate,
     harmonic,
+    limit_cycle_search,
     line_spectrum_fraction,
     loader_loop,
     log_decrement_damping,
@@ -53,6 +54,7 @@ __all__ = [
     "divergence",
     "format_checks",
     "format_damping",
+    "format_limit_cycle",
     "format_mismatch",
     "format_saturation",
     "format_stability",
@@ -119,7 +121,8 @@ def run_stick(scenario: str, overrides: dict[str, Any] | None = None,
 
 def twin_verdict(kp_1_s2: float, kd_1_s: float, scenario: str = VERDICT_SCENARIO,
                  overrides: dict[str, Any] | None = None) -> dict[str, Any]:  # fmt: skip
-    """Run the twin at gains (Kp, Kd) after a weak short push and judge its error dynamics:
+    """Run the twin at gains (Kp, Kd) after a weak short push (its supervisor off: unstable
+    gains would trip it) and judge its error dynamics:
     unstable when the run diverges or the current sits at its limit for more than 5 % of the
     last ``VERDICT_WINDOW_S`` (the push itself asks for about 2 A of the 12 A: only a growing
     error saturates the amplifier; the limit then holds it in a limit cycle).
@@ -440,6 +443,19 @@ def format_damping(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def format_limit_cycle(lc: dict[str, float]) -> str:
+    """The describing function's verdict on a limit cycle of the undamped model stick."""
+    return (
+        f"describing function: the aircraft loop's damping c_H is positive below "
+        f"{lc['frequency_hz']:.3f} Hz and changes sign there; the cubic spring would bring the "
+        f"undamped stick mode ({lc['stick_frequency_hz']:.3f} Hz) to it only at an amplitude of "
+        f"{lc['amplitude_rad']:.3g} rad, {lc['amplitude_rad'] / MODEL_STICK_TRAVEL_RAD:.0f} "
+        f"times the model stick's {MODEL_STICK_TRAVEL_RAD} rad stops. Within the stops c + c_H "
+        "> 0 at every amplitude: no limit cycle (isolated periodic orbit); without structural "
+        "damping the oscillation decays at c_H / (2 J_d), its amplitude set by the push."
+    )
+
+
 def format_mismatch(rows: list[dict[str, Any]]) -> str:
     """The mismatch table as Markdown."""
     lines = ["| plant / aircraft feel | friction compensation | error RMS [mrad] | "
@@ -669,6 +685,7 @@ def phenomena(quick: bool = False) -> dict[str, Any]:
     f0 = sweep[0]["frequency_pred_hz"]
     amps = np.linspace(0.0, MODEL_STICK_TRAVEL_RAD, 36)
     curve = (amps, np.array([loop.under_limit(f0, a)["theta_rad"] for a in amps]))
+    lc = limit_cycle_search(load_scenario("stick-low-damping"))
     tr = transient("stick-low-damping", {"run.duration_s": 3.0 if quick else 6.0})
     mm = mismatch_table((0.5, 1.0, 8.0) if quick else MISMATCH_RATIOS)
     checks = analytic_checks()
@@ -678,13 +695,13 @@ def phenomena(quick: bool = False) -> dict[str, Any]:
         ("Unstable gains: the limit cycle the current limit holds (describing function vs twin)",
          format_saturation(sat)),
         ("Model stick after a 0.1 s push: damping sweep (describing function vs twin)",
-         format_damping(sweep)),
+         format_damping(sweep) + "\n\n" + format_limit_cycle(lc)),
         ("The transient before the sustained oscillation (stick-low-damping)",
          format_transient(tr)),
         ("Mismatched passive feel (stick-strong-long: 60 N for 2 s)", format_mismatch(mm)),
         ("Analytic checks of the stick", format_checks(checks)),
     ]  # fmt: skip
     return {"loop": loop, "stability": smap, "ray_k": critical_ray_gain(loop),
-            "portraits": portraits, "saturation": sat, "sweep": sweep, "plant_curve": curve,
-            "transient": tr,
-            "mismatch": mm, "checks": checks, "tables": tables}  # fmt: skip
+            "portraits": portraits, "limit_cycle": lc, "saturation": sat, "sweep": sweep,
+            "plant_curve": curve, "transient": tr, "mismatch": mm, "checks": checks,
+            "tables": tables}  # fmt: skip
