@@ -14,6 +14,7 @@ ARGS = {
     "campaign_bench.py": ["--cases", "4", "--duration-s", "0.05"],
     "fault_table.py": ["--out", "out", "--no-baseline", "--all"],
     "results_cost.py": ["--duration-s", "0.4", "--repeats", "2", "--out", "out"],
+    "loader_phenomena.py": ["out", "--quick"],
 }
 
 
