@@ -7,17 +7,21 @@ The components' own parameter sets live with them (``twin.hydraulics``, ``twin.c
 
 from __future__ import annotations
 
+import ipaddress
 from dataclasses import dataclass
 
 from twin.core.params import ParamSet, param
 
 __all__ = [
     "DUTCommandParams",
+    "DUTFMUParams",
     "MechanicsParams",
     "PilotForceParams",
+    "RealtimeParams",
     "ReferenceParams",
     "RunParams",
     "ValveCommandParams",
+    "parse_udp_address",
 ]
 
 
@@ -151,3 +155,107 @@ class ValveCommandParams(ParamSet):
     offset: float = param(0.0, "1", "scenario", ge=-1.5, le=1.5)
     frequency_hz: float = param(1.0, "Hz", "scenario", gt=0.0)
     start_s: float = param(0.0, "s", "scenario", ge=0.0)
+
+
+@dataclass(frozen=True)
+class RealtimeParams(ParamSet):
+    """The run paced to the wall clock and/or exchanging packets with an external peer
+    (:mod:`twin.cosim`; ``twin run --realtime --io udp://127.0.0.1:PORT``)."""
+
+    pace: bool = param(
+        False, "", "scenario: pace the run to the wall clock, frame by frame (--realtime)",
+        kind=bool,
+    )  # fmt: skip
+    io: str = param(
+        "", "", "scenario: external inputs and outputs, '' none or 'udp://HOST:PORT', the "
+        "twin's bind address (--io); loopback unless another HOST is named", kind=str,
+    )  # fmt: skip
+    priority: int = param(
+        0, "1", "scenario: SCHED_FIFO priority 1..99 of the paced run (Linux, needs "
+        "CAP_SYS_NICE), 0 = the normal scheduler", kind=int, ge=0, le=99,
+    )  # fmt: skip
+    frame_s: float = param(
+        1.0e-3, "s", "assumed: 1 ms frames, the flight simulator's exchange on a rig is of "
+        "order 1-10 ms ([AL] 2); a whole number of control ticks", gt=0.0, le=1.0,
+    )  # fmt: skip
+    input_timeout_s: float = param(
+        0.02, "s", "assumed: no input packet for 20 ms (20 frames of 1 ms) is a communication "
+        "loss; it trips the supervisors (comm_loss)", gt=0.0, le=60.0,
+    )  # fmt: skip
+    connect_timeout_s: float = param(
+        30.0, "s", "assumed: how long the run waits for the peer's first packet before the "
+        "clock starts", gt=0.0, le=3600.0,
+    )  # fmt: skip
+    input_delay_frames: int = param(
+        1, "1", "assumed: without pacing (lock-step), the input applied at frame n answers "
+        "the output of frame n - 1 (the peer runs concurrently, as in a paced run); 0 = the "
+        "twin waits for the answer to frame n's own output (a sequential co-simulation)",
+        kind=int, ge=0, le=1,
+    )  # fmt: skip
+
+    def _check(self) -> None:
+        if self.io:
+            try:
+                parse_udp_address(self.io)
+            except ValueError as e:
+                self._fail("io", str(e))
+
+
+@dataclass(frozen=True)
+class DUTFMUParams(ParamSet):
+    """The actuator under test from an FMU (FMI 2.0 co-simulation), stepped at the control
+    rate by :mod:`twin.cosim.dut_fmu` in place of the part's own EMA or SHA drive."""
+
+    fmu: str = param(
+        "", "", "scenario: path of the DUT's FMU ('' = the part's own DUT); a relative path "
+        "is taken from the current directory", kind=str,
+    )  # fmt: skip
+    fmu_drives: str = param(
+        "position", "", "scenario: what the FMU's output drives: the rod's position (through "
+        "the DUT lock constraint; the force it takes goes back to the FMU) or a force on the "
+        "rod", kind=str, choices=("position", "force"),
+    )  # fmt: skip
+    fmu_output: str = param(
+        "rod_position_m", "", "scenario: the FMU output [m] (position) or [N] (force)",
+        kind=str,
+    )  # fmt: skip
+    fmu_command: str = param(
+        "position_command_m", "", "scenario: the FMU input that takes the DUT position "
+        "command [m]", kind=str,
+    )  # fmt: skip
+    fmu_load_force: str = param(
+        "load_force_n", "", "scenario: the FMU input that takes the force the rod takes "
+        "from the actuator [N], positive extending ('' = none)", kind=str,
+    )  # fmt: skip
+    fmu_rod_position: str = param(
+        "", "", "scenario: the FMU input that takes the rod's position [m] ('' = none)",
+        kind=str,
+    )  # fmt: skip
+    fmu_rod_velocity: str = param(
+        "", "", "scenario: the FMU input that takes the rod's velocity [m/s] ('' = none)",
+        kind=str,
+    )  # fmt: skip
+
+
+def parse_udp_address(text: str) -> tuple[str, int]:
+    """``"udp://HOST:PORT"`` -> (HOST, PORT), ``"udp://PORT"`` -> ("127.0.0.1", PORT).
+
+    HOST is an IPv4 address (an address other than loopback has to be named), PORT 0..65535
+    (0: a free port). Raises ValueError saying what is wrong.
+    """
+    if not text.startswith("udp://"):
+        raise ValueError("must look like 'udp://HOST:PORT' (e.g. udp://127.0.0.1:5005)")
+    rest = text[len("udp://") :]
+    host, sep, port = rest.rpartition(":")
+    if not sep:
+        host, port = "127.0.0.1", rest  # udp://PORT: loopback
+    elif not host:
+        raise ValueError("must name the bind address, 'udp://HOST:PORT', or give the port only "
+                         "for loopback, 'udp://PORT'")  # fmt: skip
+    try:
+        ipaddress.IPv4Address(host)
+    except ValueError:
+        raise ValueError(f"HOST {host!r} must be an IPv4 address (127.0.0.1: loopback)") from None
+    if not port.isdigit() or not 0 <= int(port) <= 65535:
+        raise ValueError(f"PORT {port!r} must be a number 0..65535 (0: a free port)")
+    return host, int(port)

@@ -95,7 +95,14 @@ PARTS: dict[str, Part] = {
             "EMA-side air-load station of [AL]: the EMA under test and the load cylinder on a 1:1 "
             "hinge arm",
             "ema",
-            (*_AIR_LOAD, "sensors.dut_position", "dut.command", "dut.ema", "feedforward.ema_model"),
+            (
+                *_AIR_LOAD,
+                "sensors.dut_position",
+                "dut",
+                "dut.command",
+                "dut.ema",
+                "feedforward.ema_model",
+            ),
             {
                 "hydraulics.cylinder.cross_port_relief_pa": Default(
                     165.0e5,
@@ -113,6 +120,7 @@ PARTS: dict[str, Part] = {
             (
                 *_AIR_LOAD,
                 "sensors.dut_position",
+                "dut",
                 "dut.command",
                 "dut.sha",
                 "dut.sha.valve",
@@ -221,32 +229,45 @@ class Kind:
 
 _STATION_KINDS = ("ema_station", "sha_station", "load_cylinder")
 _FLIGHT_GIVES = "the flight model gives the mission's DUT commands and force references"
+#: rig sections of the air-load kinds: real-time pacing and packet I/O (twin.cosim) included
+_STATION_RIG = ("run", "events", "realtime")
 
 KINDS: dict[str, Kind] = {
     k.name: k
     for k in (
-        Kind("locked_step", "force steps on a locked (or moving) DUT", parts=_STATION_KINDS),
-        Kind("open_loop", "open-loop valve commands", parts=_STATION_KINDS),
+        Kind(
+            "locked_step",
+            "force steps on a locked (or moving) DUT",
+            parts=_STATION_KINDS,
+            rig_sections=_STATION_RIG,
+        ),
+        Kind(
+            "open_loop", "open-loop valve commands", parts=_STATION_KINDS, rig_sections=_STATION_RIG
+        ),
         Kind(
             "dut_step",
             "DUT position steps under a position-proportional load",
             parts=_STATION_KINDS,
+            rig_sections=_STATION_RIG,
         ),
         Kind(
             "dut_sine",
             "DUT position sines under a position-proportional load",
             parts=_STATION_KINDS,
+            rig_sections=_STATION_RIG,
         ),
         Kind(
             "mission",
             "JSBSim flies the rig's surfaces; the hinge moments load the DUTs ([AL] 6.4)",
             rigs=("iron_bird",),
-            rig_sections=("run", "events", "flight", "manoeuvre", "surfaces"),
+            rig_sections=("run", "events", "flight", "manoeuvre", "surfaces", "realtime"),
             settles=True,
             not_used={
                 "reference": _FLIGHT_GIVES,
                 "dut.command": _FLIGHT_GIVES,
                 "valve_command": _FLIGHT_GIVES,
+                "dut": "a DUT from an FMU steps one control tick at a time through Python; the "
+                "mission steps a flight frame at a time",
             },
             defaults={
                 "ema_station": {

@@ -25,8 +25,10 @@ from twin.actuators.sha import (
 )
 from twin.config.inputs import (
     DUTCommandParams,
+    DUTFMUParams,
     MechanicsParams,
     PilotForceParams,
+    RealtimeParams,
     ReferenceParams,
     RunParams,
     ValveCommandParams,
@@ -97,6 +99,7 @@ SECTIONS: dict[str, Section] = {
         Section("hydraulics.cylinder", CylinderParams, _S, "load circuit: cylinder and volumes"),
         Section("hydraulics.supply", SupplyParams, _S, "load circuit: supply"),
         Section("hydraulics.bypass", BypassValveParams, _S, "load circuit: by-pass valve"),
+        Section("dut", DUTFMUParams, _S, "the actuator under test from an FMU (twin.cosim)"),
         Section("dut.command", DUTCommandParams, _S, "position command of the DUT"),
         Section("dut.ema", EMAParams, _S, "the EMA under test"),
         Section("dut.sha", SHAControllerParams, _S, "the SHA under test: its position loop"),
@@ -120,6 +123,12 @@ SECTIONS: dict[str, Section] = {
         Section("pilot", PilotForceParams, _S, "the pilot's push at the grip"),
         Section("stick_sensors", StickSensorParams, _S, "grip force sensor and LVDT"),
         Section("loader_flight", LoaderFlightParams, _S, "the light aircraft of the loader"),
+        Section(
+            "realtime",
+            RealtimeParams,
+            _R,
+            "real-time pacing and packet I/O with an external peer (twin.cosim)",
+        ),
         Section("flight", FlightParams, _R, "JSBSim's F-16 and the hinge-moment scaling"),
         Section("manoeuvre", ManoeuvreParams, _R, "the pilot's inputs of the mission"),
         *(
@@ -217,6 +226,8 @@ def _cylinder(section: str, get: Callable[[Any], Any]) -> tuple[Rule, ...]:
     )  # fmt: skip
 
 
+_DUT_FMU_MAP = tuple(f.name for f in dataclasses.fields(DUTFMUParams) if f.name != "fmu")
+_REALTIME_IO = ("input_timeout_s", "connect_timeout_s")
 _SAFETY_FIELDS = tuple(f.name for f in dataclasses.fields(SafetyParams) if f.name != "enabled")
 _LOADER_SAFETY_FIELDS = tuple(f.name for f in dataclasses.fields(LoaderSafetyParams)
                               if f.name != "enabled")  # fmt: skip
@@ -249,8 +260,17 @@ RULES: tuple[Rule, ...] = (
     Rule("dut.command", _SINE_CMD, ("dut.command.type",),
          lambda st, k: st.dut_command.type == "sine", "used with dut.command.type = 'sine'"),
     *(Rule(s, (), ("mechanics.dut_locked",), lambda st, k: _moving(st), _LOCKED)
-      for s in ("dut.ema", "dut.sha", "dut.sha.valve", "dut.sha.cylinder", "dut.sha.supply",
-                "sensors.dut_position")),
+      for s in ("dut", "dut.ema", "dut.sha", "dut.sha.valve", "dut.sha.cylinder",
+                "dut.sha.supply", "sensors.dut_position")),
+    Rule("dut", _DUT_FMU_MAP, ("dut.fmu",), lambda st, k: bool(st.dut_fmu.fmu),
+         "used with a DUT from an FMU (dut.fmu = 'path.fmu')"),
+    Rule("dut", ("fmu_load_force",), ("dut.fmu_drives",),
+         lambda st, k: st.dut_fmu.fmu_drives == "position",
+         "used with dut.fmu_drives = 'position' (the force of the constraint that makes the "
+         "rod follow the FMU)"),
+    *(Rule(s, (), ("dut.fmu",), lambda st, k: not st.dut_fmu.fmu,
+           "the DUT is the FMU of dut.fmu (its own drive is not used)")
+      for s in ("dut.ema", "dut.sha", "dut.sha.valve", "dut.sha.cylinder", "dut.sha.supply")),
     Rule("feedforward", ("gain", "bias", "command_delay_s", "position_feedback"),
          ("feedforward.enabled",), lambda st, k: _ff(st), _FF),
     Rule("feedforward.ema_model", (), ("feedforward.enabled",), lambda st, k: _ff(st), _FF),
@@ -294,4 +314,17 @@ RIG_RULES: tuple[Rule, ...] = (
          "the control loader records no replay"),
     Rule("run", ("force_error_limit_n",), (), lambda sets, k: k != "stick",
          "the control loader has no force loop"),
+    Rule("realtime", ("frame_s",), ("realtime.pace", "realtime.io"),
+         lambda sets, k: sets["realtime"].pace or bool(sets["realtime"].io),
+         "used with realtime.pace = true or realtime.io set (twin run --realtime / --io)"),
+    Rule("realtime", ("frame_s",), (), lambda sets, k: k != "mission",
+         "the mission's frame is its flight frame (1 / flight.rate_hz)"),
+    Rule("realtime", ("priority",), ("realtime.pace",), lambda sets, k: sets["realtime"].pace,
+         "used with realtime.pace = true (twin run --realtime)"),
+    Rule("realtime", _REALTIME_IO, ("realtime.io",), lambda sets, k: bool(sets["realtime"].io),
+         "used with packet I/O (realtime.io = 'udp://HOST:PORT', twin run --io)"),
+    Rule("realtime", ("input_delay_frames",), ("realtime.io", "realtime.pace"),
+         lambda sets, k: bool(sets["realtime"].io) and not sets["realtime"].pace,
+         "used in lock-step packet I/O (realtime.io set, realtime.pace = false): a paced run "
+         "applies the latest input"),
 )  # fmt: skip

@@ -280,7 +280,7 @@ def _assemble(name: str, part: str, rs: RigStation, sets: dict[str, Any]) -> Sta
         name=name, part=part, sections=PARTS[part].sections, surface=rs.surface,
         surface_sign=rs.sign, mechanics=get("mechanics"), controller=get("controller"),
         reference=get("reference"), valve_command=get("valve_command"), hydraulics=hyd,
-        dut_command=get("dut.command"), ema=get("dut.ema"),
+        dut_command=get("dut.command"), dut_fmu=get("dut"), ema=get("dut.ema"),
         sha=SHAParams(hydraulics=sha_hyd, controller=get("dut.sha")),
         feedforward=get("feedforward"), ema_model=get("feedforward.ema_model"),
         sha_model=get("feedforward.sha_model"), ekf=get("ekf"),
@@ -523,7 +523,8 @@ def resolve_scenario(
     return Scenario(
         name=name, description=description, station=station, kind=kind, run=run,
         flight=rig_sets["flight"], manoeuvre=rig_sets["manoeuvre"], surfaces=surfaces,
-        events=events, stations=tuple(stations), source=source, resolution=res,
+        realtime=rig_sets["realtime"], events=events, stations=tuple(stations), source=source,
+        resolution=res,
     )  # fmt: skip
 
 

@@ -16,8 +16,10 @@ from twin.actuators.ema import EMAParams
 from twin.actuators.sha import SHAParams
 from twin.config.inputs import (
     DUTCommandParams,
+    DUTFMUParams,
     MechanicsParams,
     PilotForceParams,
+    RealtimeParams,
     ReferenceParams,
     RunParams,
     ValveCommandParams,
@@ -52,6 +54,7 @@ STATION_ATTRS: dict[str, tuple[str, str]] = {
     "hydraulics.cylinder": ("hydraulics", "cylinder"),
     "hydraulics.supply": ("hydraulics", "supply"),
     "hydraulics.bypass": ("hydraulics", "bypass"),
+    "dut": ("dut_fmu", ""),
     "dut.command": ("dut_command", ""),
     "dut.ema": ("ema", ""),
     "dut.sha": ("sha", "controller"),
@@ -94,6 +97,7 @@ class StationConfig:
     valve_command: ValveCommandParams = field(default_factory=ValveCommandParams)
     hydraulics: CircuitParams = field(default_factory=CircuitParams)
     dut_command: DUTCommandParams = field(default_factory=DUTCommandParams)
+    dut_fmu: DUTFMUParams = field(default_factory=DUTFMUParams)
     ema: EMAParams = field(default_factory=EMAParams)
     sha: SHAParams = field(default_factory=SHAParams)
     feedforward: FeedForwardParams = field(default_factory=FeedForwardParams)
@@ -151,6 +155,7 @@ class Scenario:
     flight: FlightParams = field(default_factory=FlightParams)
     manoeuvre: ManoeuvreParams = field(default_factory=ManoeuvreParams)
     surfaces: dict = field(default_factory=default_surfaces)
+    realtime: RealtimeParams = field(default_factory=RealtimeParams)
     events: tuple = ()
     stations: tuple[StationConfig, ...] = ()
     source: str = ""
@@ -214,6 +219,8 @@ class Scenario:
             d["manoeuvre"] = dataclasses.asdict(self.manoeuvre)
         if "surfaces" in rig:
             d["surfaces"] = {k: dataclasses.asdict(v) for k, v in self.surfaces.items()}
+        if "realtime" in rig:
+            d["realtime"] = dataclasses.asdict(self.realtime)
         d["events"] = [dataclasses.asdict(e) for e in self.events]
         d["stations"] = {s.name: s.to_dict() for s in self.stations}
         return d

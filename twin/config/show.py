@@ -87,7 +87,7 @@ def _section_lines(sc: Scenario, station: str, path: str, header: str) -> list[s
 
 
 def _rig_sets(sc: Scenario) -> dict[str, Any]:
-    sets = {"run": sc.run, "flight": sc.flight, "manoeuvre": sc.manoeuvre}
+    sets = {"run": sc.run, "flight": sc.flight, "manoeuvre": sc.manoeuvre, "realtime": sc.realtime}
     sets.update({f"surfaces.{k}": v for k, v in sc.surfaces.items()})
     return sets
 

@@ -92,6 +92,9 @@ EVENT_TABLE: tuple[EventKind, ...] = (
               ("duration_s",), pack=lambda e, c: (float(round(e.duration_s / c.dt)), 0.0)),
     EventKind("estop", "the operator's E-stop", all_stations=True),
     EventKind("reset", "re-arms a tripped station", all_stations=True),
+    EventKind("comm_loss", "the external inputs stopped arriving (raised by the packet I/O "
+              "after realtime.input_timeout_s; injected here, it trips at once)",
+              all_stations=True),
 )  # fmt: skip
 
 LOADER_EVENT_TABLE: tuple[EventKind, ...] = (

@@ -6,7 +6,8 @@ Fault injection (``[[events]]`` in a scenario, applied at the first physics step
 hard-over; hose burst / external leak (a sharp-edged orifice of the given diameter from a
 chamber to atmosphere); supply loss (pump stopped; an ideal source decays to return with a time
 constant); controller overrun (no control ticks for a duration; commands held). ``estop`` and
-``reset`` are operator inputs in the same list.
+``reset`` are operator inputs in the same list; ``comm_loss`` is what the packet I/O of
+:mod:`twin.cosim` raises when the external inputs stop (a fault like any other).
 
 The kinds, the fields each needs and how its arguments are packed are the rows of
 :data:`twin.safety.event_kinds.EVENT_TABLE`; :func:`apply_event` is their physics (together with
@@ -44,6 +45,7 @@ from twin.safety.slots import (
     EV_CODE,
     EV_STATION,
     EV_TICK,
+    EVK_COMM_LOSS,
     EVK_ESTOP,
     EVK_EXTERNAL_LEAK,
     EVK_HOSE_BURST,
@@ -69,6 +71,9 @@ from twin.safety.slots import (
     N_EV,
     TRIP_ARMED,
     VS_CAUSE,
+    VS_COMM,
+    VS_COMM_LIMIT,
+    VS_COMM_SILENCE,
     VS_DIS_T,
     VS_ERR_T,
     VS_ESTOP,
@@ -244,8 +249,13 @@ def apply_event(pk, e, ns):
             pk.hs[i, HS_SUPPLY_TAU] = e[EV_A]
         elif code == EVK_ESTOP:
             pk.svs[i, VS_ESTOP] = 1.0
+        elif code == EVK_COMM_LOSS:
+            pk.svs[i, VS_COMM] = 1.0
+            pk.svs[i, VS_COMM_SILENCE] = e[EV_A]
+            pk.svs[i, VS_COMM_LIMIT] = e[EV_B]
         elif code == EVK_RESET:
             pk.svs[i, VS_ESTOP] = 0.0
+            pk.svs[i, VS_COMM] = 0.0
             if pk.svs[i, VS_CAUSE] != TRIP_ARMED:
                 pk.svs[i, VS_CAUSE] = TRIP_ARMED
                 pk.svs[i, VS_ERR_T] = 0.0

@@ -31,7 +31,7 @@ EVENT_COUNTERS = Layout("event schedule and trip-log counters", "EVC", (
 TRIP_CAUSES = Codes("air-load supervisor trip cause", "TRIP", (
     "armed", "estop", "sensor_nan", "sensor_range", "sensor_stuck", "sensor_disagreement",
     "force_limit", "force_error", "dut_position", "supply_pressure_low", "watchdog",
-    "valve_monitor", "leak_flow",
+    "valve_monitor", "leak_flow", "comm_loss",
 ))  # fmt: skip
 
 SAFETY_LIMITS = Layout("air-load supervisor limits", "VP", (
@@ -85,6 +85,9 @@ SAFETY_STATE = Layout("air-load supervisor state", "VS", (
     slot("leak_on", "1", "1: the oil balance has its first readings"),
     slot("stuck_t", "s", "stuck timers, per sensor", size=_NSEN),
     slot("last", "", "last outputs, per sensor", size=_NSEN),
+    slot("comm", "1", "communication-loss input (1: the external inputs stopped)"),
+    slot("comm_silence", "s", "how long no input had arrived when it was raised"),
+    slot("comm_limit", "s", "the input timeout it was judged against"),
 ))  # fmt: skip
 
 STATION_FAULTS = Layout("injected faults of a station", "FL", (

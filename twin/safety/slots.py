@@ -39,7 +39,8 @@ TRIP_SUPPLY_PRESSURE_LOW = 9  # supply_pressure_low
 TRIP_WATCHDOG = 10  # watchdog
 TRIP_VALVE_MONITOR = 11  # valve_monitor
 TRIP_LEAK_FLOW = 12  # leak_flow
-N_TRIP = 13  # number of air-load supervisor trip cause codes
+TRIP_COMM_LOSS = 13  # comm_loss
+N_TRIP = 14  # number of air-load supervisor trip cause codes
 
 # air-load supervisor limits (VP_*)
 VP_ON = 0  # 1: armed
@@ -85,7 +86,10 @@ VS_LEAK_PB = 11  # Pa: last pressure B reading (oil balance)
 VS_LEAK_ON = 12  # 1: the oil balance has its first readings
 VS_STUCK_T = 13  # s: stuck timers, per sensor [4]
 VS_LAST = 17  # last outputs, per sensor [4]
-N_VS = 21  # length of the air-load supervisor state row
+VS_COMM = 21  # communication-loss input (1: the external inputs stopped)
+VS_COMM_SILENCE = 22  # s: how long no input had arrived when it was raised
+VS_COMM_LIMIT = 23  # s: the input timeout it was judged against
+N_VS = 24  # length of the air-load supervisor state row
 
 # injected faults of a station (FL_*)
 FL_MODE = 0  # fault mode per sensor (FM_*) [4]
@@ -107,7 +111,8 @@ EVK_SUPPLY_LOSS = 10  # supply_loss
 EVK_CONTROLLER_OVERRUN = 11  # controller_overrun
 EVK_ESTOP = 12  # estop
 EVK_RESET = 13  # reset
-N_EVK = 13  # number of air-load event kind codes
+EVK_COMM_LOSS = 14  # comm_loss
+N_EVK = 14  # number of air-load event kind codes
 
 # air-load event schedule row (EV_*)
 EV_TICK = 0  # physics step at which it applies

@@ -13,6 +13,9 @@ PLC/FPGA), and trips on the first of:
 cause                         condition (all limits are ``[safety]`` parameters)
 ============================  ===============================================================
 ``estop``                     the E-stop input (an ``estop`` event)
+``comm_loss``                 the external inputs stopped: no input packet for
+                              ``realtime.input_timeout_s`` (raised by the packet I/O of
+                              :mod:`twin.cosim`, or a ``comm_loss`` event)
 ``sensor_nan``                a sensor output is NaN or infinite (digital channel failure)
 ``sensor_range``              a sensor output outside its range by more than
                               ``sensor_range_margin`` of the span (broken wire, 4-20 mA loop
@@ -101,6 +104,7 @@ from twin.safety.slots import (
     TL_TICK,
     TL_VALUE,
     TRIP_ARMED,
+    TRIP_COMM_LOSS,
     TRIP_DUT_POSITION,
     TRIP_ESTOP,
     TRIP_FORCE_ERROR,
@@ -138,6 +142,9 @@ from twin.safety.slots import (
     VP_XMAX,
     VP_XMIN,
     VS_CAUSE,
+    VS_COMM,
+    VS_COMM_LIMIT,
+    VS_COMM_SILENCE,
     VS_DIS_T,
     VS_ERR_T,
     VS_ESTOP,
@@ -348,6 +355,10 @@ def supervise(svp, svs, hs, hp, diag, trips, evs, i, k, dt, dtc, ratio, dut_forc
     if svs[VS_ESTOP] > 0.5:
         _trip(svs, hs, trips, evs, i, k, TRIP_ESTOP, dut_force_true, 1.0, 0.0, -1)
         return TRIP_ESTOP
+    if svs[VS_COMM] > 0.5:
+        _trip(svs, hs, trips, evs, i, k, TRIP_COMM_LOSS, dut_force_true, svs[VS_COMM_SILENCE],
+              svs[VS_COMM_LIMIT], -1)  # fmt: skip
+        return TRIP_COMM_LOSS
     # sensor validity: finite, in range, not stuck
     outs = (f_lc_m, pa_m, pb_m, x_m)
     lc = svp[VP_LC_RANGE]
