@@ -20,6 +20,7 @@ from twin.actuators.ema import pack_ema
 from twin.actuators.sha import pack_sha_controller
 from twin.actuators.slots import N_EMAS
 from twin.config.inputs import RunParams
+from twin.config.parts import PARTS
 from twin.config.scenario import Scenario, StationConfig
 from twin.controllers.feedforward import FEEDFORWARD_HISTORY_LEN, fit_inverse_flow, pack_feedforward
 from twin.controllers.filters import ekf_initial_state, pack_ekf
@@ -30,6 +31,7 @@ from twin.engine.kernel import Packed
 from twin.engine.layouts import DUT_TYPES, STATION_CONFIG, STATION_IDS
 from twin.engine.slots import (
     DUT_EMA,
+    DUT_FMU,
     DUT_NONE,
     DUT_SHA,
     ID_DUT_QPOS,
@@ -84,6 +86,7 @@ class StationLayout:
     dut_lock_eq: int
     force_ratio: float  # R = r_dut / r_load: load force per DUT-side force ([AL] eq. 28)
     inverse_flow_max_error: float
+    dut_screw_eq: int = -1  # the EMA's ball-screw equality (-1 none)
 
 
 def _arm(model, data, hinge_q, trunnion, pin, hinge_site) -> float:
@@ -135,13 +138,25 @@ def build_station(
         dut_type = DUT_NONE
     elif mech.dut_locked:
         dut_type = DUT_NONE
+    elif sc.dut_fmu.fmu:
+        dut_type = DUT_FMU  # stepped by twin.cosim.dut_fmu at the control rate
     elif rotor_j >= 0:
         dut_type = DUT_EMA
     else:
         dut_type = DUT_SHA
     dut_act = -1
     rotor_dof = -1
-    if rotor_j >= 0:
+    screw_eq = _id(m, _OBJ.mjOBJ_EQUALITY, prefix + "dut_screw", False)
+    if dut_type == DUT_FMU:
+        # the FMU is the whole actuator: the part's own drive (EMA rotor and screw, SHA
+        # cylinder and seals) is disconnected; the FMU's output is a force on the rod
+        # (dut_force) or the rod's position (the lock constraint's target, set each tick)
+        dut_act = _id(m, _OBJ.mjOBJ_ACTUATOR, prefix + "dut_force")
+        if rotor_j >= 0:
+            rotor_dof = int(m.jnt_dofadr[rotor_j])
+        if screw_eq >= 0:
+            d.eq_active[screw_eq] = 0
+    elif rotor_j >= 0:
         ema = sc.ema
         rotor_dof = int(m.jnt_dofadr[rotor_j])
         # J_m, B and the lead onto the model, the screw constraint's weighting kept consistent
@@ -159,6 +174,9 @@ def build_station(
         m.dof_damping[dut_dof0] = sha_cyl.seal_viscous_n_s_m
     if lock_eq >= 0:
         d.eq_active[lock_eq] = 1 if mech.dut_locked else 0
+        if dut_type == DUT_FMU and sc.dut_fmu.fmu_drives == "position":
+            d.eq_active[lock_eq] = 1
+            m.eq_data[lock_eq, 0] = 0.0  # the FMU's rod position target, from mid-stroke
     mujoco.mj_forward(m, d)
     # lever ratio from the geometry at the initial state
     if dut_j >= 0 and surf_j >= 0:
@@ -194,6 +212,8 @@ def build_station(
                         float(d.qvel[rod_dof]), diag[0], work)  # fmt: skip
     fit = fit_inverse_flow(sc.hydraulics)
     model_kind = {DUT_EMA: "ema", DUT_SHA: "sha"}.get(dut_type, "none")
+    if dut_type == DUT_FMU:  # the feed-forward's DUT model is the rig's: its part's kind
+        model_kind = PARTS[sc.part].dut
     model_params = {"ema": sc.ema_model, "sha": sc.sha_model}.get(model_kind)
     if sc.feedforward.enabled and model_kind == "none":
         raise ScenarioError("feedforward.enabled = true needs a moving DUT (mechanics.dut_locked "
@@ -256,7 +276,7 @@ def build_station(
         "svs": np.zeros((1, N_VS)),
         "flt": np.zeros((1, N_FL)),
     }
-    layout = StationLayout(sc.name, dut_type, lock_eq, ratio, fit.max_error)
+    layout = StationLayout(sc.name, dut_type, lock_eq, ratio, fit.max_error, screw_eq)
     return layout, rows
 
 

@@ -46,6 +46,9 @@ class Experiment:
         MJCF part of the replay file (``""``: no replay is recorded).
     replay_every : int
         Logged rows per replay frame (``run.replay_rate_hz``, at most the log rate).
+    hooks : tuple of FrameHook
+        What the engine calls around each chunk besides the experiment (pacing, packet I/O:
+        :mod:`twin.engine.hooks`, attached by :func:`twin.cosim.attach`, twin/cosim/wiring.py).
     """
 
     scenario: Any
@@ -59,6 +62,7 @@ class Experiment:
     replay_model: str = ""
     replay_every: int = 1
     trip_station: str = ""  # the station named in the trip log's own notes (log full)
+    hooks: tuple = ()
 
     # -- shape of the run ------------------------------------------------------------------
     def chunk_steps(self) -> int:

@@ -41,6 +41,7 @@ from twin.controllers.slots import (
 from twin.core.jit import njit
 from twin.engine.slots import (
     DUT_EMA,
+    DUT_FMU,
     DUT_SHA,
     ID_ACT,
     ID_DUT_ACT,
@@ -282,7 +283,8 @@ def run_ticks(step, m_addr, d_addr, qpos, qvel, ctrl, pk, ref, k0, n_ticks, log_
                     _supervise(pk, i, k, qpos, qvel, dt, dtc)
             ctrl[ids[ID_ACT]] = circuit_force(pk.hp[i], pk.hs[i], qvel[ids[ID_ROD_DOF]])
             dut_type = int(pk.sp[i, SC_DUT_TYPE])
-            if dut_type == DUT_EMA:
+            if dut_type == DUT_EMA or dut_type == DUT_FMU:
+                # EMA: motor torque of its controller; FMU: the rod force it gave this tick
                 ctrl[ids[ID_DUT_ACT]] = pk.dcur[i]
             elif dut_type == DUT_SHA:
                 ctrl[ids[ID_DUT_ACT]] = circuit_force(pk.dhp[i], pk.dhs[i], qvel[ids[ID_DUT_DOF]])

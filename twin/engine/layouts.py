@@ -12,7 +12,7 @@ from twin.controllers.layouts import LOADER_STATE
 from twin.core.layout import Channel, Channels, Codes, Layout, slot
 
 # ---- air-load stations ----------------------------------------------------------------------
-DUT_TYPES = Codes("actuator under test", "DUT", ("none", "ema", "sha"))
+DUT_TYPES = Codes("actuator under test", "DUT", ("none", "ema", "sha", "fmu"))
 REFERENCE_MODES = Codes("force reference", "REF", ("profile", "dut_position"))
 
 STATION_IDS = Layout("station MuJoCo addresses", "ID", (
@@ -24,7 +24,8 @@ STATION_IDS = Layout("station MuJoCo addresses", "ID", (
     slot("dut_qpos", "1", "DUT slide qpos address (-1 none)", lambda c: c.dut_qpos),
     slot("dut_dof", "1", "DUT slide dof address (-1 none)", lambda c: c.dut_dof),
     slot("rotor_dof", "1", "EMA rotor dof address (-1 none)", lambda c: c.rotor_dof),
-    slot("dut_act", "1", "DUT actuator: EMA motor or SHA force (-1 none)", lambda c: c.dut_act),
+    slot("dut_act", "1", "DUT actuator: EMA motor, SHA or FMU force (-1 none)",
+         lambda c: c.dut_act),
 ), dtype="int64")  # fmt: skip
 
 STATION_CONFIG = Layout("station configuration", "SC", (

@@ -20,6 +20,7 @@ import mujoco
 import numpy as np
 
 from twin.engine.experiment import Experiment
+from twin.engine.hooks import frame_chunk
 from twin.io.results import ResultsWriter, load_results
 from twin.io.summary import write_summary
 from twin.io.triplog import TripLog
@@ -120,7 +121,8 @@ class Run:
         sc = exp.scenario
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        chunk = exp.chunk_steps()
+        hooks = tuple(exp.hooks)  # pacing, packet I/O (twin.engine.hooks)
+        chunk = frame_chunk(exp.chunk_steps(), hooks)
         cols = exp.columns()
         max_rows = chunk // exp.log_every + 2
         log_buf = np.zeros((max_rows, len(cols)))
@@ -148,13 +150,20 @@ class Run:
         with ResultsWriter(out / "results.h5", cols, attrs) as w:
             wall0 = _time.perf_counter()  # the clock of the real-time factor: stepping + logging
             try:
+                for h in hooks:
+                    h.start(exp)
+                wall0 = _time.perf_counter()  # after the hooks' start (a peer's first packet)
                 while exp.k < exp.n_total:
                     n = min(chunk, exp.n_total - exp.k)
+                    for h in hooks:
+                        h.before_chunk(exp, n)
                     r = exp.advance_chunk(n, log_buf, qlog)
                     rows = log_buf[: r.rows]
                     exp.after_chunk(rows)
                     w.append(rows)
                     exp.k += r.done
+                    for h in reversed(hooks):
+                        h.after_chunk(exp, rows)
                     t_reached = exp.k * exp.dt
                     if replay is not None:
                         steps = np.round(rows[:, 0] / exp.dt).astype(np.int64)
@@ -178,6 +187,9 @@ class Run:
             except KeyboardInterrupt:
                 status = "interrupted"
                 message = f"interrupted by the user at t = {t_reached:.6g} s"
+            finally:
+                for h in hooks:
+                    h.finish(exp, status)
         self._collect_trips()
         tripped = self.trip_log.trips
         if status == "completed" and tripped:
@@ -205,6 +217,8 @@ class Run:
             "scenario_parameters": sc.to_dict(),
         }
         summary.update(exp.summary_extras(load_results(out, lazy=True)))
+        for h in hooks:
+            summary.update(h.summary())
         self.trip_log.store(out / "results.h5", status)  # the results file is self-contained
         write_summary(out / "summary.json", summary)
         if status in ("completed", "tripped"):

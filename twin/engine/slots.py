@@ -17,7 +17,8 @@ from twin.sensors.slots import M_FFB, M_FLC, M_FMIX, M_FP, M_PA, M_PB, M_X
 DUT_NONE = 0  # none
 DUT_EMA = 1  # ema
 DUT_SHA = 2  # sha
-N_DUT = 3  # number of actuator under test codes
+DUT_FMU = 3  # fmu
+N_DUT = 4  # number of actuator under test codes
 
 # force reference codes (REF_*)
 REF_PROFILE = 0  # profile
@@ -33,7 +34,7 @@ ID_SURF_QPOS = 4  # surface hinge qpos address (-1 none)
 ID_DUT_QPOS = 5  # DUT slide qpos address (-1 none)
 ID_DUT_DOF = 6  # DUT slide dof address (-1 none)
 ID_ROTOR_DOF = 7  # EMA rotor dof address (-1 none)
-ID_DUT_ACT = 8  # DUT actuator: EMA motor or SHA force (-1 none)
+ID_DUT_ACT = 8  # DUT actuator: EMA motor, SHA or FMU force (-1 none)
 N_ID = 9  # length of the station MuJoCo addresses row
 
 # station configuration (SC_*)
