@@ -35,7 +35,7 @@ from twin.flight.aircraft import SURFACES, JSBSimAircraft
 from twin.flight.hinge_moments import hinge_moment, load_reference
 from twin.sensors.slots import M_X, N_SEN
 
-__all__ = ["FLIGHT_CHANNELS", "MissionExperiment"]
+__all__ = ["FLIGHT_CHANNELS", "PEER_FLIGHT_VALUES", "ExternalFlightFrame", "MissionExperiment"]
 
 #: The flight model's logged channels (group ``flight``), filled once per frame.
 FLIGHT_CHANNELS = (
@@ -59,6 +59,21 @@ FLIGHT_CHANNELS = (
     ("meas_aileron", "rad", "aileron from the rig's measured positions"),
     ("meas_rudder", "rad", "rudder from the rig's measured positions"),
 )
+
+#: The flight channels an external flight simulator gives (the rest are its surface commands
+#: and the rig's own measured deflections)
+PEER_FLIGHT_VALUES = tuple(name for name, _, _ in FLIGHT_CHANNELS[:13])
+
+
+@dataclasses.dataclass(frozen=True)
+class ExternalFlightFrame:
+    """One frame of an external flight simulator (:mod:`twin.cosim`): its surface commands
+    [rad] (elevator, aileron, rudder), the hinge moment [N m] on each station's surface at the
+    rig's measured deflection, and its values of :data:`PEER_FLIGHT_VALUES` (SI)."""
+
+    commands_rad: dict[str, float]
+    hinge_moments_n_m: np.ndarray
+    values: np.ndarray
 
 
 def _dut_arm(m, d, prefix: str) -> float:
@@ -97,9 +112,16 @@ class MissionExperiment(AirLoadExperiment):
         self.clipped = np.zeros(ns, dtype=int)
         self._commands_and_loads(state, trim=True)
         self.previous_ref = self.current_ref.copy()
+        #: an external flight simulator in place of JSBSim (twin.cosim attaches it): an
+        #: object whose ``flight_frame()`` gives the latest ExternalFlightFrame (None: none yet)
+        self.flight_source: Any = None
 
     def model_part(self) -> str:
         return self.scenario.station
+
+    def _realtime_frame(self) -> int:
+        rt = self.scenario.realtime
+        return self.frame_steps if (rt.pace or rt.io) else 0  # the flight frame
 
     def prefix(self, station: str) -> str:
         return station + "_"
@@ -113,28 +135,57 @@ class MissionExperiment(AirLoadExperiment):
 
     def _commands_and_loads(self, state, trim: bool = False) -> None:
         """DUT position commands and load references of every station from a flight state."""
-        fl = self.scenario.flight
         for i, st in enumerate(self.scenario.stations):
             surf = st.surface
-            delta_cmd = st.surface_sign * (self.aircraft.trim[surf] if trim
-                                           else state.commands_rad[surf])  # fmt: skip
-            lim = fl.deflection_limit_rad
-            if abs(delta_cmd) > lim:
-                self.clipped[i] += 1
-            x_cmd = float(np.clip(delta_cmd, -lim, lim) * self.dut_arm[i])
+            command = self.aircraft.trim[surf] if trim else state.commands_rad[surf]
             delta_meas = self.dut_positions[i] / self.dut_arm[i]
             sp = self.scenario.surfaces[surf]
             m_h = hinge_moment(sp, state.qbar_pa, state.alpha_rad, state.beta_rad, delta_meas)
-            self.current_ref[i, 0] = load_reference(m_h, sp, fl.dut_max_load_n,
-                                                    self.load_ratio[i])  # fmt: skip
-            self.current_ref[i, 1] = x_cmd
+            self._station_references(i, command, m_h)
 
-    def _deflections(self) -> dict[str, float]:
-        """Each surface's deflection from the measured DUT positions of its stations."""
+    def _station_references(self, i: int, command_rad: float, moment_n_m: float) -> None:
+        """Station ``i``'s DUT position command from its surface's command [rad] (clipped at
+        ``flight.deflection_limit_rad``) and its load reference from the hinge moment [N m]."""
+        fl = self.scenario.flight
+        st = self.scenario.stations[i]
+        delta_cmd = st.surface_sign * command_rad
+        lim = fl.deflection_limit_rad
+        if abs(delta_cmd) > lim:
+            self.clipped[i] += 1
+        x_cmd = float(np.clip(delta_cmd, -lim, lim) * self.dut_arm[i])
+        sp = self.scenario.surfaces[st.surface]
+        self.current_ref[i, 0] = load_reference(moment_n_m, sp, fl.dut_max_load_n,
+                                                self.load_ratio[i])  # fmt: skip
+        self.current_ref[i, 1] = x_cmd
+
+    def _external_frame(self) -> None:
+        """The latest frame of the external flight simulator: commands, loads, flight row."""
+        frame = self.flight_source.flight_frame()
+        if frame is None:
+            return  # nothing received yet: hold the references
+        for i in range(len(self.station_names)):
+            surf = self.scenario.stations[i].surface
+            self._station_references(i, frame.commands_rad[surf], frame.hinge_moments_n_m[i])
+        settled = self.k >= self.settle_steps
+        meas = self._deflections() if settled else dict.fromkeys(SURFACES, 0.0)
+        n = len(PEER_FLIGHT_VALUES)
+        self.flight_row[:n] = frame.values
+        for j, s in enumerate(("elevator", "aileron", "rudder")):
+            self.flight_row[n + j] = frame.commands_rad[s]
+            self.flight_row[n + 3 + j] = meas[s]
+
+    def measured_deflections(self) -> dict[str, float]:
+        """Each surface's deflection [rad] from the DUT positions the sensors give now."""
+        return self._deflections(self.pk.meas[:, M_X])
+
+    def _deflections(self, positions: np.ndarray | None = None) -> dict[str, float]:
+        """Each surface's deflection from the measured DUT positions of its stations (those of
+        the last flight frame, or ``positions`` [m])."""
+        pos = self.dut_positions if positions is None else positions
         total = dict.fromkeys(SURFACES, 0.0)
         count = dict.fromkeys(SURFACES, 0)
         for i, st in enumerate(self.scenario.stations):
-            total[st.surface] += st.surface_sign * (self.dut_positions[i] / self.dut_arm[i])
+            total[st.surface] += st.surface_sign * (pos[i] / self.dut_arm[i])
             count[st.surface] += 1
         return {s: total[s] / count[s] if count[s] else 0.0 for s in SURFACES}
 
@@ -153,7 +204,9 @@ class MissionExperiment(AirLoadExperiment):
         """Flight-model exchange for the coming frame; its references held over the frame."""
         self.dut_positions = self.pk.meas[:, M_X].copy()  # measured DUT positions
         k = self.k
-        if k >= self.settle_steps:
+        if self.flight_source is not None:
+            self._external_frame()
+        elif k >= self.settle_steps:
             ac = self.aircraft
             deflection = self._deflections()
             if not self.engaged:

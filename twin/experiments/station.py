@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 
 from twin.config.scenario import Scenario
+from twin.core.errors import ScenarioError
 from twin.engine.build import build_station, stack_stations, station_events
 from twin.engine.experiment import ChunkResult, Experiment
 from twin.engine.kernel import run_ticks
@@ -33,13 +34,21 @@ from twin.engine.slots import (
     RF_DUT_CMD,
     RF_FORCE,
     RF_NOISE,
+    SC_REF_GAIN,
     STATION_CHANNELS,
 )
 from twin.experiments import metrics
 from twin.hydraulics.slots import HS_PA, HS_PB, HS_PS
 from twin.mjcf import load_model
 from twin.safety.event_kinds import SENSOR_NAMES
+from twin.safety.layouts import EVENT_KINDS
 from twin.safety.slots import (
+    EV_A,
+    EV_B,
+    EV_CODE,
+    EV_STATION,
+    EV_TICK,
+    EVC_NEXT,
     EVC_NLOG,
     LOG_TRIP,
     TL_CAUSE,
@@ -50,11 +59,13 @@ from twin.safety.slots import (
     TL_STATION,
     TL_TICK,
     TL_VALUE,
+    VS_CAUSE,
 )
 from twin.safety.supervisor import CAUSES
-from twin.sensors.slots import M_FLC, N_SEN
+from twin.sensors.slots import M_FLC, M_PA, M_PB, M_X, N_SEN
 
 __all__ = [
+    "LIVE_OUTPUTS",
     "AirLoadExperiment",
     "DUTSineExperiment",
     "DUTStepExperiment",
@@ -63,6 +74,22 @@ __all__ = [
     "dut_command_signal",
     "reference_signal",
 ]
+
+
+#: What a station's real-time target holds at the end of a step: the outputs of an exported
+#: FMU and of the packet I/O (:mod:`twin.cosim`). (name, unit, what it is, logged channel of the
+#: same value at the last control tick of the step)
+LIVE_OUTPUTS = (
+    ("load_cell_force_n", "N", "load-cell sensor output", "force_lc_meas"),
+    ("dut_position_m", "m", "DUT position sensor output (0 without a DUT)", "dut_x_meas"),
+    ("pressure_a_pa", "Pa", "pressure sensor A output (absolute)", "p_a_meas"),
+    ("pressure_b_pa", "Pa", "pressure sensor B output (absolute)", "p_b_meas"),
+    ("valve_command", "1", "load valve command, units of rated opening", "valve_cmd"),
+    ("force_reference_used_n", "N", "force reference the controller used (open loop: the valve "
+     "command reference [1])", "force_ref"),
+    ("supervisor_state", "1", "rig supervisor: 0 armed, else the latched trip cause "
+     "(twin.safety.supervisor.CAUSES)", "safety_cause"),
+)  # fmt: skip
 
 
 def _profile(kind, times, levels, amplitude, offset, freq, start, t):
@@ -141,10 +168,32 @@ class AirLoadExperiment(Experiment):
         self._history: list[np.ndarray] = []
         self._which = 0
         self._bad = -1
+        ns = len(sc.stations)
+        # co-simulation (twin.cosim): the [realtime] settings its hooks run with, external
+        # inputs added to the references, DUT models from FMUs stepped at the control rate
+        self.realtime = sc.realtime
+        self.realtime_frame_steps = self._realtime_frame()
+        self.external_on = False
+        self.external = np.zeros((ns, 2))  # force [N] (open loop: valve command [1]), DUT [m]
+        self.dut_models: dict[int, Any] = {}
 
     # -- what the subclasses change --------------------------------------------------------
     def model_part(self) -> str:
         return self.scenario.station
+
+    def _realtime_frame(self) -> int:
+        """Physics steps per real-time frame (``realtime.frame_s``, a whole number of control
+        ticks); 0 when the run is neither paced nor exchanging packets."""
+        rt = self.scenario.realtime
+        if not (rt.pace or rt.io):
+            return 0
+        ticks = rt.frame_s / (self.dt * self.ctrl_every)
+        if abs(ticks - round(ticks)) > 1e-9 * ticks or round(ticks) < 1:
+            raise ScenarioError(
+                f"realtime.frame_s = {rt.frame_s!r} s: must be a whole number of control ticks "
+                f"(run.control_dt_s = {self.scenario.run.control_dt_s!r} s)"
+            )
+        return round(ticks) * self.ctrl_every
 
     def prefix(self, station: str) -> str:
         """Prefix of the station's elements in the model (none in a station's own model)."""
@@ -178,6 +227,78 @@ class AirLoadExperiment(Experiment):
             out[f"{st.name}.dut_command"] = dut_command_signal(st, t)
         return out
 
+    # -- co-simulation: external inputs, events, DUT models, live outputs ------------------
+    def set_external(self, i: int, force: float | None = None, dut_command: float | None = None,
+                     load_gain_n_m: float | None = None) -> None:  # fmt: skip
+        """External inputs of station ``i`` from the next chunk on: ``force`` [N] added to the
+        force reference (open loop: to the valve command [1]), ``dut_command`` [m] added to
+        the DUT position command, ``load_gain_n_m`` [N/m] replacing
+        ``reference.force_per_dut_position_n_m`` (reference.type = 'dut_position')."""
+        self.external_on = True
+        if force is not None:
+            self.external[i, 0] = force
+        if dut_command is not None:
+            self.external[i, 1] = dut_command
+        if load_gain_n_m is not None:
+            self.pk.sp[i, SC_REF_GAIN] = load_gain_n_m
+
+    def inject_event(self, kind: str, station: int = -1, a: float = 0.0, b: float = 0.0) -> None:
+        """Schedule event ``kind`` (:data:`twin.safety.event_kinds.EVENT_TABLE`) on station
+        ``station`` (-1: all) at the current step, with its packed arguments ``a``, ``b``."""
+        pk = self.pk
+        row = np.zeros((1, pk.ev.shape[1]))
+        row[0, EV_TICK] = self.k
+        row[0, EV_STATION] = station
+        row[0, EV_CODE] = EVENT_KINDS.code(kind)
+        row[0, EV_A], row[0, EV_B] = a, b
+        nxt = int(pk.evs[EVC_NEXT])  # before the scheduled events not applied yet
+        ev = np.ascontiguousarray(np.concatenate([pk.ev[:nxt], row, pk.ev[nxt:]]))
+        self.pk = pk._replace(ev=ev)
+
+    def dut_commands(self, t: np.ndarray) -> np.ndarray:
+        """Each station's DUT position command [m] at times ``t`` [s] (n, stations), external
+        input included."""
+        out = np.stack([dut_command_signal(st, t) for st in self.scenario.stations], axis=1)
+        if self.external_on:
+            out = out + self.external[:, 1]
+        return out
+
+    def live_outputs(self, i: int) -> tuple[float, ...]:
+        """Station ``i``'s :data:`LIVE_OUTPUTS` now: what the sensors gave, the valve command
+        and the force reference of the last control tick, and the supervisor's state."""
+        pk = self.pk
+        meas = pk.meas[i]
+        return (float(meas[M_FLC]), float(meas[M_X]), float(meas[M_PA]), float(meas[M_PB]),
+                float(pk.ucur[i]), float(pk.fref[i]), float(pk.svs[i, VS_CAUSE]))  # fmt: skip
+
+    def _external_inputs(self, ref: np.ndarray) -> np.ndarray:
+        if self.external_on:
+            ref[:, :, RF_FORCE] += self.external[:, 0]
+            ref[:, :, RF_DUT_CMD] += self.external[:, 1]
+        return ref
+
+    def _advance_with_models(self, ref: np.ndarray, n: int, log_buf: np.ndarray,
+                             qlog: np.ndarray) -> ChunkResult:  # fmt: skip
+        """``n`` steps one control tick at a time: before each tick the DUT models (FMUs)
+        exchange with the station and step; the compiled loop then runs the tick."""
+        done = rows = 0
+        code = 0
+        k0 = self.k
+        while done < n:
+            k = k0 + done
+            m = min(self.ctrl_every - k % self.ctrl_every, n - done)
+            if k % self.ctrl_every == 0:
+                for i, model in self.dut_models.items():
+                    model.tick(self, k, float(ref[done, i, RF_DUT_CMD]))
+            q = qlog[rows:] if qlog.shape[0] else qlog
+            code, d_done, d_rows, _ = self.advance(ref[done : done + m], m, log_buf[rows:], q,
+                                                   k0=k)  # fmt: skip
+            done += d_done
+            rows += d_rows
+            if code != 0:
+                break
+        return ChunkResult(code, done, rows)
+
     # -- Experiment ------------------------------------------------------------------------
     def chunk_steps(self) -> int:
         # a chunk longer than the run is one chunk of the run's length (no larger buffers)
@@ -190,26 +311,43 @@ class AirLoadExperiment(Experiment):
         return cols + self.extra_columns()
 
     def advance(self, ref: np.ndarray, n: int, log_buf: np.ndarray, qlog: np.ndarray | None = None,
-                log_every: int | None = None):  # fmt: skip
-        """Run ``n`` physics steps of the compiled loop from step :attr:`k` with inputs ``ref``
-        (n, stations, N_RF); returns (code, steps done, rows logged, failing station) and
-        leaves :attr:`k` where it was."""
+                log_every: int | None = None, k0: int | None = None):  # fmt: skip
+        """Run ``n`` physics steps of the compiled loop from step :attr:`k` (or ``k0``) with
+        inputs ``ref`` (n, stations, N_RF); returns (code, steps done, rows logged, failing
+        station) and leaves :attr:`k` where it was."""
         m, d = self.model, self.data
         qlog = np.zeros((0, m.nq)) if qlog is None else qlog
         code, done, rows, bad, which = run_ticks(
             mj_step_pointer(), m._address, d._address, d.qpos, d.qvel, d.ctrl, self.pk, ref,
-            self.k, n, self.log_every if log_every is None else log_every, log_buf, self.dt,
-            self.ctrl_every, qlog,
+            self.k if k0 is None else k0, n, self.log_every if log_every is None else log_every,
+            log_buf, self.dt, self.ctrl_every, qlog,
         )  # fmt: skip
         self._which, self._bad = which, bad
         return code, done, rows, bad
 
     def prepare(self, log_buf: np.ndarray) -> None:
+        sc = self.scenario
+        for i, st in enumerate(sc.stations):
+            if st.dut_fmu.fmu and i not in self.dut_models:
+                raise ScenarioError(
+                    f"dut.fmu = {st.dut_fmu.fmu!r}: a DUT from an FMU is stepped by the "
+                    "co-simulation layer (twin.cosim.attach; twin run and twin.run() attach it)"
+                )
+        rt = sc.realtime
+        if (rt.pace or rt.io) and not any(h.realtime for h in self.hooks):
+            what = "realtime.pace = true" if rt.pace else f"realtime.io = {rt.io!r}"
+            raise ScenarioError(
+                f"{what}: the real-time mode and packet I/O run through the co-simulation layer "
+                "(twin.cosim.attach; twin run and twin.run() attach it)"
+            )
         self.advance(np.zeros((1, len(self.station_names), N_RF)), 0, log_buf)
 
     def advance_chunk(self, n: int, log_buf: np.ndarray, qlog: np.ndarray) -> ChunkResult:
         t = (self.k + np.arange(n)) * self.dt
-        code, done, rows, _ = self.advance(self.references(t), n, log_buf, qlog)
+        ref = self._external_inputs(self.references(t))
+        if self.dut_models:
+            return self._advance_with_models(ref, n, log_buf, qlog)
+        code, done, rows, _ = self.advance(ref, n, log_buf, qlog)
         return ChunkResult(code, done, rows)
 
     def divergence(self, result: ChunkResult, t: float) -> str:
