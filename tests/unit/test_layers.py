@@ -2,7 +2,7 @@
 goes to the same package or to a lower layer, and the module graph has no cycle.
 
     core <- physics (hydraulics < actuators < sensors < controllers < safety; flight, mjcf, io)
-         <- config <- engine <- experiments <- api <- analysis, campaign, viz, cli
+         <- config <- engine <- experiments <- cosim <- api <- analysis, campaign, viz, cli
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ LAYERS: dict[str, float] = {
     "twin.config": 2,
     "twin.engine": 3,
     "twin.experiments": 4,
+    "twin.cosim": 4.3,  # co-simulation: FMUs, pacing, packet I/O over the experiments
     "twin.analysis": 5,
     "twin.campaign": 5.1,
     "twin.viz": 5.2,
