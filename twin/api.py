@@ -22,8 +22,8 @@ def run(
 
     Without ``out_dir`` the results go to a new temporary directory.
     """
+    from twin.cosim import create_experiment  # with what [dut] fmu and [realtime] ask for
     from twin.engine.run import Run
-    from twin.experiments import create_experiment
 
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, overrides)
     if isinstance(scenario, Scenario) and overrides:

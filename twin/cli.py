@@ -7,6 +7,7 @@ a run that diverges prints what went unstable and when, keeps its results and ex
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 from pathlib import Path
@@ -78,6 +79,7 @@ def format_summary(summary: dict) -> str:
     for k, v in met.items():
         if k not in ("steps", "stations", "flight", "clipped_command_frames"):
             lines.append(f"{k:<22} {_fmt(v)}")
+    lines += _realtime_lines(summary)
     safety = summary.get("safety")
     if safety:
         peaks = ", ".join(f"{st} {f / 1e3:.3g} kN" for st, f in safety["peak_dut_force_n"].items())
@@ -114,6 +116,34 @@ def format_summary(summary: dict) -> str:
     return "\n".join(lines)
 
 
+def _realtime_lines(summary: dict) -> list[str]:
+    """Pacing, packet I/O and DUT-FMU lines of a summary (twin.cosim)."""
+    lines = []
+    rt = summary.get("realtime")
+    if rt and rt["jitter_s"].get("n"):
+        j = rt["jitter_s"]
+        lines.append(
+            f"\nrealtime   {rt['frames']} frames of {rt['frame_s'] * 1e3:.3g} ms: jitter p50 "
+            f"{j['p50'] * 1e6:.0f} us, p99 {j['p99'] * 1e6:.0f} us, max {j['max'] * 1e6:.0f} us; "
+            f"{rt['deadline_misses']} deadline misses"
+        )
+    io = summary.get("packet_io")
+    if io:
+        lat = io["latency_frames"]
+        loss = io["comm_loss"]
+        lines.append(
+            f"packet I/O {io['address']} ({io['mode']}): {io['packets_in']} in, "
+            f"{io['packets_out']} out, {io['packets_rejected']} rejected; latency "
+            + (f"{lat['min']}..{lat['max']} frames (p50 {lat['p50']:g})" if lat["n"] else "-")
+            + (f"; communication lost at t = {loss['time_s']:.6g} s" if loss else "")
+        )
+    dut = summary.get("dut_fmu")
+    if dut and dut["control_ticks"]:
+        lines.append(f"DUT FMU    {dut['control_ticks']} control ticks, "
+                     f"{dut['wall_s_per_tick'] * 1e6:.0f} us per tick in the FMU")  # fmt: skip
+    return lines
+
+
 def _cmd_list(args: argparse.Namespace) -> int:
     from twin.config import list_scenarios, load_scenario
 
@@ -135,14 +165,22 @@ def _cmd_show(args: argparse.Namespace) -> int:
     return 0
 
 
+def _realtime_overrides(args: argparse.Namespace) -> list[str]:
+    """``--realtime`` and ``--io`` as the [realtime] keys they set."""
+    out = ["realtime.pace=true"] if args.realtime else []
+    if args.io:
+        out.append(f"realtime.io={json.dumps(args.io)}")
+    return out
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from twin.config import load_scenario
-    from twin.experiments import create_experiment
+    from twin.cosim import create_experiment  # with what [dut] fmu and [realtime] ask for
     from twin.viz.plots import plot_run
 
-    sc = load_scenario(args.scenario, args.set)
+    sc = load_scenario(args.scenario, [*args.set, *_realtime_overrides(args)])
     out = Path(args.out) if args.out else Path("runs") / sc.name
-    sim = create_experiment(sc)
+    sim = create_experiment(sc, notify=lambda line: print(line, flush=True))
     view = None
     if args.view:
         from twin.viz.meshcat_view import LiveView
@@ -165,6 +203,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"tripped: {outcome.summary['message']}", file=sys.stderr)
         return 4
     return 0 if outcome.summary["status"] == "completed" else 130
+
+
+def _cmd_fmu_export(args: argparse.Namespace) -> int:
+    from twin.cosim.fmu_export import export_fmu
+
+    path = export_fmu(args.scenario, args.out, args.set, model=args.model)
+    print(f"fmu        {path} ({args.model} of {args.scenario}; needs a Python with the twin "
+          "installed where it is imported)")  # fmt: skip
+    return 0
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
@@ -391,7 +438,30 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--view", action="store_true", help="live meshcat view (127.0.0.1 only)")
     p.add_argument("--view-rate", type=float, default=2.0, help="live view updates per second")
+    p.add_argument(
+        "--realtime",
+        action="store_true",
+        help="pace the run to the wall clock, frame by frame (realtime.pace)",
+    )
+    p.add_argument("--io", nargs="?", const="udp://127.0.0.1:5005", metavar="udp://HOST:PORT",
+                   help="exchange packets with a peer every frame, bound to HOST:PORT "
+                   "(realtime.io; without a value udp://127.0.0.1:5005; udp://PORT is "
+                   "loopback; any other address must be named)")  # fmt: skip
     p.set_defaults(func=_cmd_run)
+    fp = sub.add_parser("fmu", help="FMI 2.0 co-simulation FMUs of the twin (pythonfmu)")
+    fsub = fp.add_subparsers(dest="fmu_command", required=True)
+    p = fsub.add_parser("export", help="an air-load station (or its EMA) as an FMU")
+    p.add_argument("scenario", help="scenario name or .toml path (one air-load station)")
+    p.add_argument("out", help="the FMU file to write (.fmu)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scenario value, as twin run --set (repeatable)")  # fmt: skip
+    p.add_argument(
+        "--model",
+        choices=("station", "ema"),
+        default="station",
+        help="the station (default), or its EMA under test as a DUT model",
+    )
+    p.set_defaults(func=_cmd_fmu_export)
     p = sub.add_parser("replay", help="render a recorded run: MP4 (offscreen) or meshcat HTML")
     p.add_argument("dir")
     p.add_argument("--mp4", help="MP4 file to write")

@@ -65,7 +65,7 @@ def run_case(task: dict[str, Any]) -> dict[str, Any]:
     how it failed."""
     from twin.config import load_scenario
     from twin.core.errors import TwinError
-    from twin.experiments import create_experiment
+    from twin.cosim import create_experiment  # with what [dut] fmu and [realtime] ask for
 
     cdir = Path(task["case_dir"])
     if cdir.exists():
