@@ -13,6 +13,10 @@ ARGS = {
     "memory_soak.py": ["--duration", "4"],
     "campaign_bench.py": ["--cases", "4", "--duration-s", "0.05"],
     "fault_table.py": ["--out", "out", "--no-baseline", "--all"],
+    "flight_peer.py": ["--demo", "0.3", "--out", "out"],
+    "udp_station_client.py": ["--demo", "0.6", "--out", "out"],
+    "realtime_jitter.py": ["--seconds", "0.3", "--out", "out"],
+    "fmu_dut_bench.py": ["--duration-s", "0.02"],
 }
 
 
