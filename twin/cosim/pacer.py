@@ -29,7 +29,7 @@ import numpy as np
 from twin.core.errors import TwinError
 from twin.engine.hooks import FrameHook
 
-__all__ = ["HISTOGRAM_EDGES_S", "Pacer", "distribution"]
+__all__ = ["HISTOGRAM_EDGES_S", "Distribution", "Pacer"]
 
 #: spin (instead of sleeping) the last 0.3 ms before a release
 SPIN_S = 3.0e-4
@@ -51,21 +51,53 @@ def _timer_slack(ns: int) -> int:
         return -1
 
 
-def distribution(x: np.ndarray, edges: tuple[float, ...] = HISTOGRAM_EDGES_S) -> dict[str, Any]:
-    """p50, p99, max, mean of samples ``x`` and their histogram over ``edges`` (the last bin
-    open to the right)."""
-    x = np.asarray(x, dtype=float)
-    if x.size == 0:
-        return {"n": 0}
-    counts = np.histogram(x, bins=[*edges, np.inf])[0]
-    return {
-        "n": int(x.size),
-        "p50": float(np.percentile(x, 50)),
-        "p99": float(np.percentile(x, 99)),
-        "max": float(np.max(x)),
-        "mean": float(np.mean(x)),
-        "histogram": {"edges": list(edges), "counts": counts.tolist()},
-    }
+class Distribution:
+    """Samples [s] kept as counts in fixed bins, so that a run of any length holds a bounded
+    memory: 1 us wide up to 10 ms, then 1 % wide up to 1000 s (beyond: the last bin). Mean and
+    max are exact; a percentile is the upper edge of the bin it falls in (within 1 us below
+    10 ms, 1 % above)."""
+
+    _FINE_S = 1e-6
+    _N_FINE = 10_000
+
+    def __init__(self) -> None:
+        n_log = int(np.ceil(np.log(1e5) / np.log(1.01)))  # 10 ms * 1.01^n_log >= 1000 s
+        self.edges = np.concatenate([np.arange(1, self._N_FINE + 1) * self._FINE_S,
+                                     1e-2 * 1.01 ** np.arange(1, n_log + 1)])  # fmt: skip
+        self.counts = np.zeros(len(self.edges), dtype=np.int64)
+        self.coarse = np.zeros(len(HISTOGRAM_EDGES_S), dtype=np.int64)
+        self.n = 0
+        self.total = 0.0
+        self.max = 0.0
+
+    def add(self, x: float) -> None:
+        x = max(x, 0.0)
+        if x < self._N_FINE * self._FINE_S:
+            i = int(x / self._FINE_S)
+        else:
+            i = min(int(np.searchsorted(self.edges, x)), len(self.edges) - 1)
+        self.counts[i] += 1
+        self.coarse[int(np.searchsorted(HISTOGRAM_EDGES_S, x, side="right")) - 1] += 1
+        self.n += 1
+        self.total += x
+        self.max = max(self.max, x)
+
+    def percentile(self, q: float) -> float:
+        k = int(np.searchsorted(np.cumsum(self.counts), q / 100.0 * self.n))
+        return float(min(self.edges[min(k, len(self.edges) - 1)], self.max))
+
+    def summary(self) -> dict[str, Any]:
+        """n, p50, p99, max, mean [s] and the histogram over :data:`HISTOGRAM_EDGES_S`."""
+        if self.n == 0:
+            return {"n": 0}
+        return {
+            "n": self.n,
+            "p50": self.percentile(50.0),
+            "p99": self.percentile(99.0),
+            "max": self.max,
+            "mean": self.total / self.n,
+            "histogram": {"edges": list(HISTOGRAM_EDGES_S), "counts": self.coarse.tolist()},
+        }
 
 
 class Pacer(FrameHook):
@@ -80,8 +112,8 @@ class Pacer(FrameHook):
         self._policy: tuple[int, int] | None = None
         self.frame_steps = frame_steps
         self.frame_s = frame_steps * dt
-        self.jitter: list[float] = []
-        self.compute: list[float] = []
+        self.jitter = Distribution()
+        self.compute = Distribution()
         self.misses = 0
         self.t0 = 0.0
         self._start = self._release = 0.0
@@ -107,7 +139,7 @@ class Pacer(FrameHook):
 
     def _close_frame(self, now: float) -> None:
         if self._frame >= 0:
-            self.compute.append(now - self._start)
+            self.compute.add(now - self._start)
             if now > self._release + self.frame_s:
                 self.misses += 1
 
@@ -121,7 +153,7 @@ class Pacer(FrameHook):
         while (now := time.perf_counter()) < release:
             pass
         self._release, self._start = release, now
-        self.jitter.append(now - release)
+        self.jitter.add(now - release)
 
     def finish(self, exp: Any, status: str) -> None:
         self._close_frame(time.perf_counter())
@@ -139,10 +171,10 @@ class Pacer(FrameHook):
             "realtime": {
                 "frame_s": self.frame_s,
                 "priority": self.priority,
-                "frames": len(self.jitter),
+                "frames": self.jitter.n,
                 "deadline_misses": self.misses,
-                "jitter_s": distribution(np.array(self.jitter)),
-                "compute_s": distribution(np.array(self.compute)),
+                "jitter_s": self.jitter.summary(),
+                "compute_s": self.compute.summary(),
                 "note": "jitter: a frame's start after its release; a deadline miss: the "
                 "frame's work ended after the next release",
             }

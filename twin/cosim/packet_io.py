@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import Counter
 from collections.abc import Callable
 from typing import Any
 
@@ -152,7 +153,7 @@ class PacketIO(FrameHook):
         self.lost_at_s: float | None = None
         self.lost_silence_s = 0.0
         self.n_in = self.n_out = self.n_bad = 0
-        self.latency: list[int] = []
+        self.latency: Counter[int] = Counter()  # frames -> inputs applied with that latency
         self.frame = 0
 
     # -- receiving ---------------------------------------------------------------------------
@@ -212,7 +213,7 @@ class PacketIO(FrameHook):
             return
         self.applied_seq = values[0]
         if values[1] >= 0:
-            self.latency.append(self.frame - values[1])
+            self.latency[self.frame - values[1]] += 1
         flags = values[2]
         if flags & FLAG_ESTOP and not self.flags & FLAG_ESTOP:
             exp.inject_event("estop")
@@ -258,8 +259,14 @@ class PacketIO(FrameHook):
             self.ep.close()
 
     def summary(self) -> dict[str, Any]:
-        lat = np.array(self.latency, dtype=int)
-        values, counts = np.unique(lat, return_counts=True) if lat.size else ([], [])
+        lat = self.latency
+        n = sum(lat.values())
+        values = sorted(lat)
+        cum = np.cumsum([lat[v] for v in values]) if n else np.zeros(0)
+
+        def pct(q: float) -> int | None:
+            return int(values[int(np.searchsorted(cum, q / 100.0 * n))]) if n else None
+
         out: dict[str, Any] = {
             "address": self.ep.address,
             "mode": "paced" if self.paced else f"lock-step, input delay {self.delay} frame(s)",
@@ -267,12 +274,12 @@ class PacketIO(FrameHook):
             "packets_out": self.n_out,
             "packets_rejected": self.n_bad,
             "latency_frames": {
-                "n": int(lat.size),
-                "min": int(lat.min()) if lat.size else None,
-                "p50": float(np.percentile(lat, 50)) if lat.size else None,
-                "p99": float(np.percentile(lat, 99)) if lat.size else None,
-                "max": int(lat.max()) if lat.size else None,
-                "histogram": {str(int(v)): int(c) for v, c in zip(values, counts, strict=True)},
+                "n": n,
+                "min": int(values[0]) if n else None,
+                "p50": pct(50.0),
+                "p99": pct(99.0),
+                "max": int(values[-1]) if n else None,
+                "histogram": {str(v): lat[v] for v in values},
             },
             "comm_loss": None,
         }
