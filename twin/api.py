@@ -48,8 +48,8 @@ def run(
     need before, or give ``out_dir`` to keep the run. A directory that holds a run is replaced
     only with ``overwrite``.
     """
+    from twin.cosim import create_experiment  # with what [dut] fmu and [realtime] ask for
     from twin.engine.run import Run
-    from twin.experiments import create_experiment
 
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, overrides)
     if isinstance(scenario, Scenario) and overrides:

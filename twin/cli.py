@@ -20,6 +20,7 @@ seconds draws a progress bar on a terminal (stderr), never in a pipe or a log.
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import math
 import os
@@ -179,6 +180,7 @@ def format_summary(summary: dict) -> str:
     for k, v in met.items():
         if k not in ("steps", "stations", "flight", "clipped_command_frames"):
             lines.append(f"{k:<22} {_fmt(v)}")
+    lines += _realtime_lines(summary)
     safety = summary.get("safety")
     if safety:
         peaks = ", ".join(f"{st} {f / 1e3:.3g} kN" for st, f in safety["peak_dut_force_n"].items())
@@ -213,6 +215,34 @@ def format_summary(summary: dict) -> str:
         else:
             lines.append(f"trip log   {e['cause']}")
     return "\n".join(lines)
+
+
+def _realtime_lines(summary: dict) -> list[str]:
+    """Pacing, packet I/O and DUT-FMU lines of a summary (twin.cosim)."""
+    lines = []
+    rt = summary.get("realtime")
+    if rt and rt["jitter_s"].get("n"):
+        j = rt["jitter_s"]
+        lines.append(
+            f"\nrealtime   {rt['frames']} frames of {rt['frame_s'] * 1e3:.3g} ms: jitter p50 "
+            f"{j['p50'] * 1e6:.0f} us, p99 {j['p99'] * 1e6:.0f} us, max {j['max'] * 1e6:.0f} us; "
+            f"{rt['deadline_misses']} deadline misses"
+        )
+    io = summary.get("packet_io")
+    if io:
+        lat = io["latency_frames"]
+        loss = io["comm_loss"]
+        lines.append(
+            f"packet I/O {io['address']} ({io['mode']}): {io['packets_in']} in, "
+            f"{io['packets_out']} out, {io['packets_rejected']} rejected; latency "
+            + (f"{lat['min']}..{lat['max']} frames (p50 {lat['p50']:g})" if lat["n"] else "-")
+            + (f"; communication lost at t = {loss['time_s']:.6g} s" if loss else "")
+        )
+    dut = summary.get("dut_fmu")
+    if dut and dut["control_ticks"]:
+        lines.append(f"DUT FMU    {dut['control_ticks']} control ticks, "
+                     f"{dut['wall_s_per_tick'] * 1e6:.0f} us per tick in the FMU")  # fmt: skip
+    return lines
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
@@ -279,15 +309,23 @@ def _exit_code(summary: dict) -> int:
     return EXIT_FAILED
 
 
+def _realtime_overrides(args: argparse.Namespace) -> list[str]:
+    """``--realtime`` and ``--io`` as the [realtime] keys they set."""
+    out = ["realtime.pace=true"] if args.realtime else []
+    if args.io:
+        out.append(f"realtime.io={json.dumps(args.io)}")
+    return out
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from twin.config import load_scenario
+    from twin.cosim import create_experiment  # with what [dut] fmu and [realtime] ask for
     from twin.engine.run import Run
-    from twin.experiments import create_experiment
     from twin.io.progress import RunProgress
     from twin.viz.plots import plot_run
 
     t0 = time.perf_counter()
-    sc = load_scenario(args.scenario, args.set)
+    sc = load_scenario(args.scenario, [*args.set, *_realtime_overrides(args)])
     if args.out:
         out = Path(args.out)
     else:
@@ -300,7 +338,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     log.debug(f"scenario   {sc.name} ({sc.kind}, stations {', '.join(sc.station_names)}) from "
               f"{sc.source}, resolved in {time.perf_counter() - t0:.3g} s")  # fmt: skip
     t1 = time.perf_counter()
-    sim = create_experiment(sc)
+    sim = create_experiment(sc, notify=_out)
     log.debug(f"built      {type(sim).__name__} in {time.perf_counter() - t1:.3g} s")
     view = None
     if args.view:
@@ -382,6 +420,15 @@ def _out_file(path: str, suffix: str) -> Path:
     if not p.parent.is_dir():
         raise TwinError(f"{p.parent}: no such directory for {p.name}")
     return p
+
+
+def _cmd_fmu_export(args: argparse.Namespace) -> int:
+    from twin.cosim.fmu_export import export_fmu
+
+    path = export_fmu(args.scenario, _out_file(args.out, ".fmu"), args.set, model=args.model)
+    _out(f"fmu        {path} ({args.model} of {args.scenario}; needs a Python with the twin "
+         "installed where it is imported)")  # fmt: skip
+    return 0
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
@@ -727,10 +774,32 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--view", action="store_true", help="live meshcat view (127.0.0.1 only)")
     p.add_argument("--view-rate", type=number(0, 1000, open_lo=True, unit="Hz"), default=2.0,
                    help="live view updates per second")  # fmt: skip
+    p.add_argument(
+        "--realtime",
+        action="store_true",
+        help="pace the run to the wall clock, frame by frame (realtime.pace)",
+    )
+    p.add_argument("--io", nargs="?", const="udp://127.0.0.1:5005", metavar="udp://HOST:PORT",
+                   help="exchange packets with a peer every frame, bound to HOST:PORT "
+                   "(realtime.io; without a value udp://127.0.0.1:5005; udp://PORT is "
+                   "loopback; any other address must be named)")  # fmt: skip
     p.set_defaults(func=_cmd_run)
     p = sub.add_parser("repair", help="make a killed run's HDF5 files open in every tool")
     p.add_argument("dir", help="results directory of a killed run")
     p.set_defaults(func=_cmd_repair)
+    fp = sub.add_parser("fmu", help="FMI 2.0 co-simulation FMUs of the twin (pythonfmu)")
+    fsub = _Sub(fp.add_subparsers(dest="fmu_command", required=True), common)
+    p = fsub.add_parser("export", help="an air-load station (or its EMA) as an FMU")
+    p.add_argument("scenario", help="scenario name or .toml path (one air-load station)")
+    p.add_argument("out", help="the FMU file to write (.fmu)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=_SET_HELP)
+    p.add_argument(
+        "--model",
+        choices=("station", "ema"),
+        default="station",
+        help="the station (default), or its EMA under test as a DUT model",
+    )
+    p.set_defaults(func=_cmd_fmu_export)
     p = sub.add_parser("replay", help="render a recorded run: MP4 (offscreen) or meshcat HTML")
     p.add_argument("dir")
     p.add_argument("--mp4", help="MP4 file to write")

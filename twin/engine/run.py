@@ -26,6 +26,7 @@ import numpy as np
 from twin.core.errors import TwinError
 from twin.core.signals import deferred_signals, interrupt_on_signals
 from twin.engine.experiment import Experiment
+from twin.engine.hooks import frame_chunk
 from twin.io.h5open import LIBVER
 from twin.io.provenance import versions
 from twin.io.results import FORMAT_VERSION, ResultsWriter, ensure_space, load_results
@@ -151,7 +152,9 @@ class Run:
     def _run_locked(self, out: Path) -> RunOutcome:
         exp = self.exp
         sc = exp.scenario
-        chunk = exp.chunk_steps()
+        hooks = self._hooks = tuple(exp.hooks)  # pacing, packet I/O (twin.engine.hooks)
+        self._hooks_started: list = []
+        chunk = frame_chunk(exp.chunk_steps(), hooks)
         cols = exp.columns()
         max_rows = chunk // exp.log_every + 2
         log_buf = np.zeros((max_rows, len(cols)))
@@ -186,15 +189,24 @@ class Run:
                     files.append("replay.h5")
                     qlog = np.zeros((max_rows, exp.model.nq))
                 replay_every = exp.replay_every  # logged rows per frame
-                # the clock of the real-time factor: stepping + logging
+                self._hooks_started = []
+                for h in hooks:
+                    h.start(exp)
+                    self._hooks_started.append(h)
+                # the clock of the real-time factor: stepping + logging (after the hooks'
+                # start: a peer's first packet)
                 wall0 = _time.perf_counter()
                 while exp.k < exp.n_total:
                     n = min(chunk, exp.n_total - exp.k)
+                    for h in hooks:
+                        h.before_chunk(exp, n)
                     r = exp.advance_chunk(n, log_buf, qlog)
                     rows = log_buf[: r.rows]
                     exp.after_chunk(rows)
                     writer.append(rows)
                     exp.k += r.done
+                    for h in reversed(hooks):
+                        h.after_chunk(exp, rows)
                     t_reached = exp.k * exp.dt
                     if replay is not None:
                         steps = np.round(rows[:, 0] / exp.dt).astype(np.int64)
@@ -252,6 +264,8 @@ class Run:
         exp = self.exp
         sc = exp.scenario
         self._rundir.release_reserve()  # room for the closes and the summary on a full disk
+        for h in getattr(self, "_hooks_started", []):
+            h.finish(exp, status)
         for w in (writer, replay):
             if w is None:
                 continue
@@ -291,6 +305,8 @@ class Run:
             except (OSError, TwinError) as e:
                 summary["results_error"] = str(e).splitlines()[0]
                 readable = False
+        for h in getattr(self, "_hooks_started", []):
+            summary.update(h.summary())
         self._write_summary(out, summary)
         if status in ("completed", "tripped") and readable:
             # a tripped run is judged on what came before its first trip
