@@ -226,8 +226,18 @@ def test_tls_scheduler_on_loopback_gives_identical_metrics(resumed, tmp_path):
         with Client(address, timeout="20s", security=sec) as c:
             c.wait_for_workers(2, timeout=120)
             assert all(w.startswith("tls://127.0.0.1:") for w in c.scheduler_info()["workers"])
-        with pytest.raises(Exception):  # noqa: B017 (how it is refused is Dask's business)
-            Client(address, timeout="5s")
+        # a client without the certificates, in its own process (a refused Dask client left
+        # to the garbage collector can deadlock a later client's start in the same process)
+        attempt = ("import sys\nfrom distributed import Client\n"
+                   "try:\n    Client(sys.argv[1], timeout='5s').run(lambda: 1)\n"
+                   "    print('CONNECTED')\nexcept BaseException as e:\n"
+                   "    print('refused', type(e).__name__)\n")  # fmt: skip
+        try:
+            probe = subprocess.run([sys.executable, "-c", attempt, address], capture_output=True,
+                                   text=True, timeout=120).stdout  # fmt: skip
+        except subprocess.TimeoutExpired:
+            probe = "refused (it waited)"
+        assert "CONNECTED" not in probe, probe
         run = run_campaign(camp, tmp_path / "out", scheduler=address, tls_ca_file=ca,
                            tls_cert=cert, tls_key=key)  # fmt: skip
     finally:

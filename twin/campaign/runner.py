@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import gc
 import logging
 import os
 import shutil
@@ -245,7 +246,12 @@ def _client(workers: int | None, scheduler: str | None, security: Any = None):
         try:
             client = Client(scheduler, timeout="10s", security=security)
         except (OSError, TimeoutError, ValueError, TypeError, AssertionError) as e:
-            raise CampaignError(f"--scheduler {scheduler!r}: cannot connect ({e})") from None
+            msg = f"--scheduler {scheduler!r}: cannot connect ({e})"
+            del e
+            # the half-built client is collected now, not at a later client's start (where its
+            # __del__ can deadlock the event loop's thread start)
+            gc.collect()
+            raise CampaignError(msg) from None
         try:
             client.wait_for_workers(1, timeout=60)
         except TimeoutError:
