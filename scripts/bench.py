@@ -71,7 +71,7 @@ def bench_one(name: str, seconds: float) -> None:
         create_experiment(load_scenario(name, {"run.duration_s": 0.01, "events": []})).run(tmp)
         s = create_experiment(sc)
         t = time.perf_counter()
-        summary = s.run(tmp).summary
+        summary = s.run(tmp, overwrite=True).summary
         full = (time.perf_counter() - t) / n
         loop = summary["wall_time_s"] / n  # the stepping with logging, without post-processing
 

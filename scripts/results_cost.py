@@ -32,6 +32,7 @@ def main() -> None:
                 "mission-roll-pitch",
                 {"run.duration_s": a.duration_s, "run.compression": comp},
                 out / f"run-{comp}",
+                overwrite=True,
             )
             walls[comp].append(r.summary["wall_time_s"])
             sizes[comp] = (r.out_dir / "results.h5").stat().st_size

@@ -117,4 +117,5 @@ def test_without_the_cosim_layer_the_fmu_is_not_silently_dropped(ema_fmu, tmp_pa
 
     exp = plain(load_scenario("ema-dut-step", {"dut.fmu": str(ema_fmu)}))
     with pytest.raises(ScenarioError, match="co-simulation layer"):
-        exp.run(tmp_path)
+        exp.run(tmp_path / "run")
+    assert not (tmp_path / "run").exists()  # refused before the run directory is made

@@ -85,7 +85,8 @@ def test_pacing_keeps_to_the_wall_clock_and_changes_no_result(tmp_path):
 def test_the_realtime_mode_runs_only_through_the_cosim_layer(tmp_path):
     exp = plain_experiment(load_scenario("ema-locked-step", {"realtime.pace": True}))
     with pytest.raises(ScenarioError, match="co-simulation layer"):
-        exp.run(tmp_path)
+        exp.run(tmp_path / "run")
+    assert not (tmp_path / "run").exists()  # refused before the run directory is made
     with pytest.raises(ScenarioError, match="whole number of control ticks"):
         plain_experiment(
             load_scenario(

@@ -517,10 +517,56 @@ def _argv(draw, sub: str, ws: Path, cwd: Path) -> list[str]:
         return ["campaign", "report", path, *top]
     if sub == "plot":
         return ["plot", _run_dir(draw, ws, cwd), *_out_arg(draw, ws, cwd, ".png")]
+    if sub == "export":
+        fmt = draw(st.sampled_from(["csv", "mat", "netcdf", "csv"]))
+        o = _out_arg(draw, ws, cwd, {"csv": ".csv", "mat": ".mat", "netcdf": ".nc"}[fmt])
+        argv = ["export", _run_dir(draw, ws, cwd), f"--{fmt}", o[-1] if o else str(cwd / "x")]
+        if draw(st.booleans()):
+            argv += [
+                "--channels",
+                *draw(
+                    st.lists(
+                        st.sampled_from(
+                            [
+                                "ema.force_meas",
+                                "force_meas",
+                                "time",
+                                "ema.nope",
+                                "",
+                                "ema.p_a,ema.p_b",
+                            ]
+                        ),
+                        min_size=1,
+                        max_size=3,
+                    )
+                ),
+            ]
+        if draw(st.booleans()):
+            argv += ["--station", draw(st.sampled_from(["ema", "sha", "", "x"]))]
+        return argv
+    if sub == "fmu-export":
+        sc = draw(
+            st.sampled_from(
+                [
+                    "ema-locked-step",
+                    "ema-dut-step",
+                    "mission-roll-pitch",
+                    "stick-weak-short",
+                    "nope",
+                ]
+            )
+        )
+        o = _out_arg(draw, ws, cwd, ".fmu")
+        argv = ["fmu", "export", sc, o[-1] if o else str(cwd / "s.fmu"), *_set_args(draw, sc)]
+        if draw(st.booleans()):
+            argv += ["--model", draw(st.sampled_from(["station", "ema", "x"]))]
+        return argv
     raise AssertionError(sub)
 
 
 SUBCOMMANDS = [
+    "export",
+    "fmu-export",
     "list",
     "show",
     "run",

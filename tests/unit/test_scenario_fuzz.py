@@ -155,7 +155,7 @@ def test_extreme_values_in_every_field_validate_or_run(tmp_path, name):
             try:
                 # a 4 ms run: the events of the scenario (later) are left out
                 sc = load_scenario(name, {key: value, "run.duration_s": 4e-3, "events": []})
-                out = create_experiment(sc).run(tmp_path / "run")
+                out = create_experiment(sc).run(tmp_path / "run", overwrite=True)
             except (ScenarioError, ParameterError):
                 continue
             except Exception as e:  # the point of the test
@@ -218,7 +218,7 @@ def test_random_fault_events_give_clear_errors_or_a_clean_ending(tmp_path, event
     d["events"] = events
     d["run"]["duration_s"] = 3e-3
     try:
-        out = create_experiment(scenario_from_dict(d)).run(tmp_path / "run")
+        out = create_experiment(scenario_from_dict(d)).run(tmp_path / "run", overwrite=True)
     except (ScenarioError, ParameterError) as e:
         assert str(e) and len(str(e)) < 4000
         return

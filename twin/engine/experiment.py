@@ -81,6 +81,11 @@ class Experiment:
         return {}
 
     # -- stepping --------------------------------------------------------------------------
+    def check_runnable(self) -> None:
+        """Refuse (:class:`~twin.core.errors.ScenarioError`) what this experiment cannot run as
+        it is attached (e.g. a DUT from an FMU without the co-simulation layer): called before
+        the run directory is touched."""
+
     def prepare(self, log_buf: np.ndarray) -> None:
         """Load (or compile) the compiled loop before the clock starts."""
 

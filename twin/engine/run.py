@@ -143,6 +143,7 @@ class Run:
         exp = self.exp
         out = Path(out_dir)
         sc = exp.scenario
+        exp.check_runnable()  # refused before the directory is touched
         about = {"description": sc.description, "kind": sc.kind, "duration_s": sc.run.duration_s,
                  "scenario_parameters": sc.to_dict()}  # fmt: skip
         with RunDirectory(out, overwrite=overwrite, scenario=sc.name, about=about) as rundir:

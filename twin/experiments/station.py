@@ -326,7 +326,7 @@ class AirLoadExperiment(Experiment):
         self._which, self._bad = which, bad
         return code, done, rows, bad
 
-    def prepare(self, log_buf: np.ndarray) -> None:
+    def check_runnable(self) -> None:
         sc = self.scenario
         for i, st in enumerate(sc.stations):
             if st.dut_fmu.fmu and i not in self.dut_models:
@@ -341,6 +341,9 @@ class AirLoadExperiment(Experiment):
                 f"{what}: the real-time mode and packet I/O run through the co-simulation layer "
                 "(twin.cosim.attach; twin run and twin.run() attach it)"
             )
+
+    def prepare(self, log_buf: np.ndarray) -> None:
+        self.check_runnable()
         self.advance(np.zeros((1, len(self.station_names), N_RF)), 0, log_buf)
 
     def advance_chunk(self, n: int, log_buf: np.ndarray, qlog: np.ndarray) -> ChunkResult:

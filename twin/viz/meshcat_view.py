@@ -125,7 +125,9 @@ class MeshcatScene:
             name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, i) or f"geom{i}"
             b = int(model.geom_bodyid[i])
             path = f"{root}/body{b}/{name}"
-            mat = g.MeshLambertMaterial(color=_colour(rgba))
+            alpha = float(rgba[3])  # the aircraft outline of the display model is see-through
+            see = {} if alpha >= 1.0 else {"transparent": True, "opacity": alpha}
+            mat = g.MeshLambertMaterial(color=_colour(rgba), **see)
             vis[path].set_object(geo, mat)
             local = tf.quaternion_matrix(model.geom_quat[i])
             local[:3, 3] = model.geom_pos[i]

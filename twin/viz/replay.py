@@ -274,6 +274,31 @@ def render_mp4(run_dir: str | Path, out: str | Path, *, width: int = 960, height
             "width": width, "height": height}  # fmt: skip
 
 
+def _meshcat_camera(vis, m, d, camera: str | None) -> None:
+    """Point meshcat's orbit camera as the model's default MuJoCo camera looks: its position
+    and field of view, the orbit target where its line of sight passes nearest the model's
+    centre. (meshcat's own default, 3 m from the origin, sees the Iron Bird's aircraft layout
+    from inside the fuselage.)"""
+    import meshcat.transformations as tf
+    import mujoco
+
+    if camera is None:
+        return
+    cam = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+    if cam < 0:
+        return
+    pos = d.cam_xpos[cam].copy()
+    forward = -d.cam_xmat[cam].reshape(3, 3)[:, 2]  # a MuJoCo camera looks along its -z
+    dist = max(float(np.dot(m.stat.center - pos, forward)), 0.1 * float(m.stat.extent))
+    target = pos + dist * forward
+    off = pos - target
+    vis["/Cameras/default"].set_transform(tf.translation_matrix(target))
+    # the camera's frame under /Cameras/default/rotated is three.js's: y up (MuJoCo's z)
+    obj = vis["/Cameras/default/rotated/<object>"]
+    obj.set_property("position", [float(off[0]), float(off[2]), float(-off[1])])
+    obj.set_property("fov", float(m.cam_fovy[cam]))
+
+
 def export_html(run_dir: str | Path, out: str | Path, *, fps: float = 25.0,
                 max_frames: int | None = None) -> Path:  # fmt: skip
     """A self-contained meshcat animation of the recorded run (opens without a server)."""
@@ -289,13 +314,14 @@ def export_html(run_dir: str | Path, out: str | Path, *, fps: float = 25.0,
     )
 
     run_dir = Path(run_dir)
-    m, d, t, q, _ = _load(run_dir)
+    m, d, t, q, model_name = _load(run_dir)
     proc, zmq_url, _ = start_server()
     try:
         vis = make_visualizer(zmq_url)
         scene = MeshcatScene(m, vis)
         mujoco.mj_forward(m, d)
         scene.update(d)
+        _meshcat_camera(vis, m, d, _CAMERAS.get(model_name))
         anim = anim_mod.Animation(default_framerate=fps)
         n = int((t[-1] - t[0]) * fps) + 1
         if max_frames is not None:
