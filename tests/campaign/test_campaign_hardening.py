@@ -157,7 +157,10 @@ def _campaign_proc(f: Path, out: Path, log: Path) -> subprocess.Popen:
 
 
 def test_one_campaign_per_directory_and_sigterm_ends_it_with_its_table(tmp_path):
-    f = _write(tmp_path, 0.5, 40)
+    # 1000 cases: far more than run while the second command starts (a 40-case campaign at
+    # ~320 cases/min was over before its SIGTERM arrived on an idle machine)
+    n = 1000
+    f = _write(tmp_path, 0.5, n)
     out = tmp_path / "out"
     first = _campaign_proc(f, out, tmp_path / "first.log")
     try:
@@ -183,7 +186,7 @@ def test_one_campaign_per_directory_and_sigterm_ends_it_with_its_table(tmp_path)
     assert "Traceback" not in log
     rows = read_table(out / "campaign.csv")
     done = [r for r in rows if r["status"] == "completed"]
-    assert len(rows) == 40 and 2 <= len(done) < 40
+    assert len(rows) == n and 2 <= len(done) < n
     assert {r["status"] for r in rows} <= {"completed", "pending"}
 
 
