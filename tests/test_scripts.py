@@ -13,6 +13,8 @@ ARGS = {
     "memory_soak.py": ["--duration", "4"],
     "campaign_bench.py": ["--cases", "4", "--duration-s", "0.05"],
     "fault_table.py": ["--out", "out", "--no-baseline", "--all"],
+    "calibrate_dut_models.py": ["--out", "out", "--max-evals", "200"],
+    "feedforward_tuning.py": ["--out", "out", "--duration-s", "1.1", "--iterations", "1"],
 }
 
 

@@ -196,12 +196,21 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     import numpy as np
 
     from twin.analysis.calibration import CalibrationData
-    from twin.analysis.dut_calibration import DEFAULT_SPECS, calibrate_dut, data_from_results
+    from twin.analysis.dut_calibration import (
+        DEFAULT_SPECS,
+        calibrate_dut,
+        calibration_toml,
+        data_from_results,
+    )
     from twin.config import parse_overrides
 
     src = Path(args.source)
+    record = str(src)
     if src.is_dir():
         data = data_from_results(src, args.station)
+        from twin.io.results import load_results
+
+        record = f"the run of {load_results(src).attrs.get('scenario', '?')} in {src}"
     elif src.suffix.lower() == ".csv":
         data = CalibrationData.from_csv(src)
     else:
@@ -212,6 +221,9 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else (src if src.is_dir() else src.parent)
     out.mkdir(parents=True, exist_ok=True)
     (out / "calibration.json").write_text(json.dumps(res.to_dict(), indent=2, default=float))
+    how = (f"twin calibrate --model {args.model} --method {args.method} --seed {args.seed} on "
+           f"{record}")  # fmt: skip
+    (out / "calibrated.toml").write_text(calibration_toml(res, args.model, how))
     png = res.plot(out / "calibration.png")
     print(f"calibration of the {args.model.upper()} model by {res.method}: {res.nfev} simulations")
     print(f"{'parameter':<26} {'initial':>12} {'fitted':>12}  unit")
@@ -222,7 +234,10 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
         f"RMS position error: initial {res.initial_rms_error_m:.4g} m -> fitted "
         f"{res.rms_error_m:.4g} m (peak residual {np.max(np.abs(res.residual_m)):.4g} m)"
     )
-    print(f"\nresult     {out / 'calibration.json'}\nplot       {png}")
+    print(
+        f"\nresult     {out / 'calibration.json'}\nscenario   {out / 'calibrated.toml'} "
+        f"(the fitted [{'feedforward.' + args.model + '_model'}] keys)\nplot       {png}"
+    )
     return 0
 
 
@@ -414,7 +429,12 @@ def build_parser() -> argparse.ArgumentParser:
         default="complex-rf",
         help="complex-rf (default), differential-evolution, nelder-mead, ...",
     )
-    p.add_argument("--max-evals", type=int, default=3000)
+    p.add_argument(
+        "--max-evals",
+        type=int,
+        default=8000,
+        help="simulations at most (Complex-RF stops when it converges)",
+    )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--start", action="append", default=[], metavar="PARAM=VALUE")
     p.add_argument("--out", help="where calibration.json and calibration.png go")

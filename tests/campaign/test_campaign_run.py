@@ -248,8 +248,9 @@ metrics = ["metrics.rms_force_error_n", "metrics.steps.0.rise_time_s", "sim_time
 "run.duration_s" = 0.05
 
 [grid]
-# 200 N: the 5 kN step is beyond the force-error limit, the run stops as diverged
-"run.force_error_limit_n" = [35000.0, 200.0]
+# 1 kN: the 5 kN step is beyond the force-error limit, the run stops as diverged (the start-up
+# error of the valve's null bias, about 0.4 kN, is not)
+"run.force_error_limit_n" = [35000.0, 1000.0]
 # -1 Pa: the scenario rejects it, those cases fail without running
 "hydraulics.oil.bulk_modulus_pa" = [1.4e9, -1.0]
 """
@@ -273,7 +274,7 @@ def test_failed_cases_are_recorded_and_retried_on_request(tmp_path):
         "ScenarioError: hydraulics.oil.bulk_modulus_pa = -1.0 Pa: must be > 1e+07"
     )
     assert rejected["metrics.rms_force_error_n"] is None
-    assert "force error 5 kN beyond the run.force_error_limit_n" in diverged["error"]
+    assert "force error 4.52 kN beyond the run.force_error_limit_n" in diverged["error"]
     assert diverged["metrics.rms_force_error_n"] is None  # a diverged run has no metrics...
     assert diverged["sim_time_s"] > 0  # ... but a summary
     assert "\n" not in diverged["error"]

@@ -58,7 +58,23 @@ def moving_run(tmp_path_factory, request):
     if "relief" in request.param:
         assert np.max(np.abs(r["load_cylinder.q_cross_relief"])) > 1e-7
     r.attrs["mass_tol"], r.attrs["power_tol"] = mass_tol, power_tol
+    r.attrs["relief_pa"] = over.get("hydraulics.cylinder.cross_port_relief_pa", 0.0)
     return r
+
+
+def _kink_steps(r):
+    """Steps (k-1 -> k, indexed k-1) across the cross-port relief's kink, and the first-order
+    bound of their balance error: the linearly implicit step takes the relief's conductance
+    g_cp on the side it starts from, so across the kink it misses at most g_cp |dP_L| of flow
+    (times dt: oil; times |P_L|: power)."""
+    pl = r["load_cylinder.p_a"] - r["load_cylinder.p_b"]
+    pcp = r.attrs["relief_pa"]
+    n = len(pl) - 1
+    if pcp <= 0.0:
+        return np.zeros(n, dtype=bool), np.zeros(n)
+    above = np.abs(pl) > pcp
+    g = CircuitParams().cylinder.cross_port_relief_conductance_m3_s_pa
+    return above[1:] != above[:-1], g * np.abs(np.diff(pl))
 
 
 def test_piston_actually_moves_without_cavitation(moving_run):
@@ -88,12 +104,15 @@ def test_chamber_oil_mass_balance(moving_run, chamber):
     rho = oil_density(pr, rho0, beta, pref)
     mass = rho * vol
     # row k holds the flows of the step (k-1 -> k) at p_k: right-endpoint rule
-    inflow = np.cumsum(rho[1:] * q_ports[1:] * dt)
-    stored = mass[1:] - mass[0]
+    step_err = np.diff(mass) - rho[1:] * q_ports[1:] * dt
     exchanged = np.sum(np.abs(rho[1:] * q_ports[1:]) * dt)
-    rel_err = np.max(np.abs(stored - inflow)) / exchanged
-    print(f"chamber {chamber}: oil exchanged {exchanged:.4g} kg, max rel. mass error {rel_err:.3g}")
+    kink, dq = _kink_steps(r)
+    rel_err = np.max(np.abs(np.cumsum(np.where(kink, 0.0, step_err)))) / exchanged
+    print(f"chamber {chamber}: oil exchanged {exchanged:.4g} kg, max rel. mass error {rel_err:.3g}"
+          f" ({kink.sum()} steps across the relief kink)")  # fmt: skip
     assert rel_err < r.attrs["mass_tol"]
+    # measured: 0.96 of the bound
+    assert np.all(np.abs(step_err[kink]) <= rho[1:][kink] * dq[kink] * dt)
 
 
 def test_power_balance_and_losses_non_negative(moving_run):
@@ -120,6 +139,10 @@ def test_power_balance_and_losses_non_negative(moving_run):
     ) / dt
     residual = p_in[1:] - p_mech[1:] - losses[1:] - e_rate
     delivered = np.sum(np.abs(p_in[1:])) * dt
+    kink, dq = _kink_steps(r)
+    pl = np.abs(pa - pb)[1:]
+    assert np.all(np.abs(residual[kink]) <= dq[kink] * pl[kink])  # measured: 0.96 of it
+    residual = np.where(kink, 0.0, residual)
     rel = np.abs(np.sum(residual) * dt) / delivered
     peak = np.max(np.abs(residual)) / np.max(np.abs(p_in))
     print(f"energy delivered {delivered:.4g} J, integrated residual {rel:.3g}, peak {peak:.3g}")

@@ -30,7 +30,8 @@ from twin.hydraulics.supply import accumulator_capacitance
 
 DT = 1e-4
 AREA = 0.00194
-TIGHT = ServoValveParams(null_leakage_flow_m3_s=0.0)  # closed valve really closed
+# closed valve really closed: critically lapped, no leakage, no null bias
+TIGHT = ServoValveParams.ideal(null_leakage_flow_m3_s=0.0)
 
 
 def _ramp(n, v):

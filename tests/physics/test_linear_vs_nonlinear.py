@@ -14,7 +14,12 @@ from twin.analysis.linear import disturbance_response, plant_response, station_m
 from twin.analysis.sweep import stepped_sine
 from twin.config import load_scenario
 
+# The linear model has no valve hysteresis: the shipped valve's 0.3 % play takes up to 7 dB
+# off the first harmonic at 5 Hz at the sweep's small amplitude (measured), so it is off here;
+# the comparison is of the linearised plant with the nonlinear one it is linearised from.
+LINEAR_VALVE = {"hydraulics.valve.hysteresis": 0.0}
 NO_FRICTION = {
+    **LINEAR_VALVE,
     "hydraulics.cylinder.seal_coulomb_force_n": 0.0,
     "hydraulics.cylinder.seal_static_force_n": 0.0,
 }
@@ -26,7 +31,9 @@ def _errors(meas, lin):
 
 
 @pytest.mark.parametrize(
-    ("overrides", "f_max_hz"), [(NO_FRICTION, 200.0), ({}, 100.0)], ids=["frictionless", "seals"]
+    ("overrides", "f_max_hz"),
+    [(NO_FRICTION, 200.0), (LINEAR_VALVE, 100.0)],
+    ids=["frictionless", "seals"],
 )
 def test_command_path_agrees_up_to_200_hz(overrides, f_max_hz):
     f = np.array([5.0, 10.0, 20.0, 50.0, 100.0, 150.0, 200.0])

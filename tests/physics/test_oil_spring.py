@@ -55,6 +55,8 @@ OVERRIDES = {
     "hydraulics.cylinder.seal_static_force_n": 0.0,
     "hydraulics.cylinder.seal_viscous_n_s_m": 0.0,
     "hydraulics.valve.null_leakage_flow_m3_s": 0.0,
+    "hydraulics.valve.underlap": 0.0,  # closed at null: no lap, no null bias
+    "hydraulics.valve.null_bias": 0.0,
     "hydraulics.cylinder.internal_leakage_m3_s_pa": 0.0,
     "valve_command.amplitude": 0.0,
 }

@@ -41,12 +41,17 @@ def test_fault_is_caught_and_the_dut_stays_below_its_limit(case, tmp_path):
 
 def test_load_cell_drop_out_without_the_supervisor_loads_the_dut_to_the_limiter(tmp_path):
     """Why the supervisor matters: with it off, the loop chases the 0 N reading until the
-    cross-port relief (the passive limiter, 32 kN) holds the force."""
+    cross-port relief (the passive limiter, 32 kN) holds the force; with it on, its
+    sensor-disagreement trip takes the load off before the force reaches its own DUT-force trip
+    level (measured 24.6 kN against 32.6 kN without)."""
+    from twin.safety.supervisor import SafetyParams
+
     on = run_fault_case(FAULT_CASES[0], supervisor=True, out_dir=tmp_path / "on")
     off = run_fault_case(FAULT_CASES[0], supervisor=False, out_dir=tmp_path / "off")
     assert off["cause"] == ""
     assert off["peak_dut_force_n"] > 31.0e3
-    assert on["peak_dut_force_n"] < 0.75 * off["peak_dut_force_n"]
+    assert on["cause"] == "sensor_disagreement"
+    assert on["peak_dut_force_n"] < SafetyParams().dut_force_trip_n
 
 
 def _reset_run(tmp_path, events, duration=0.2):
@@ -69,7 +74,15 @@ def test_trip_latches_until_reset_and_the_force_comes_back(tmp_path):
     assert np.all(cause[(t >= 0.05) & (t < 0.12)] == 1)  # latched: estop
     assert np.all(cause[t >= 0.12] == 0)
     assert np.max(np.abs(f[(t > 0.09) & (t < 0.12)])) < 1.0e3  # load off
-    assert abs(f[-1] - 10.0e3) < 0.02 * 10.0e3  # re-armed, the loop holds 10 kN again
+    # re-armed, the loop holds 10 kN again, with its static error (the valve's null bias and
+    # leakage held by a P loop, twin.hydraulics.steady)
+    from twin.config import load_scenario
+    from twin.hydraulics.steady import locked_steady_state_error
+
+    sc = load_scenario("ema-safety")
+    held = 10.0e3 - locked_steady_state_error(sc.hydraulics, sc.controller.proportional_gain_1_n,
+                                              10.0e3)  # fmt: skip
+    assert abs(f[-1] - held) < 0.02 * 10.0e3
 
 
 def test_reset_with_the_fault_still_present_trips_again(tmp_path):

@@ -46,6 +46,8 @@ def test_locked_valve_holds_a_constant_load_without_drift(run_scenario):
         "run.duration_s": 1.0,
         "run.log_rate_hz": 1000.0,
         "hydraulics.valve.null_leakage_flow_m3_s": 0.0,
+        "hydraulics.valve.underlap": 0.0,  # closed at null: no lap, no null bias
+        "hydraulics.valve.null_bias": 0.0,
         "hydraulics.cylinder.internal_leakage_m3_s_pa": 0.0,
         "hydraulics.cylinder.seal_coulomb_force_n": 0.0,
         "hydraulics.cylinder.seal_static_force_n": 0.0,

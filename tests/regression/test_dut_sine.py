@@ -1,14 +1,19 @@
 """[AL] 6.3 Figures 26 and 28: sine inputs of the DUT at 0.2 and 1 Hz, load proportional to the
 DUT position; with the feed-forward link the force tracks the reference on both sides.
-Measured (twin, issue 3 note): RMS error / reference peak 1.0 % and 7.5 % (EMA 0.2 / 1 Hz),
-1.6 % and 2.7 % (SHA 0.2 / 1 Hz); without feed-forward 94 % and 445 % (EMA), 9 % and 41 % (SHA).
+Measured (twin, issue 3 note, the feed-forward told the plant's parameters, ideal valve): RMS
+error / reference peak 1.0 % and 7.5 % (EMA 0.2 / 1 Hz), 1.6 % and 2.7 % (SHA 0.2 / 1 Hz);
+without feed-forward 94 % and 445 % (EMA), 9 % and 41 % (SHA). Issue 17 (calibrated DUT models,
+tuned link, the valve's null bias, asymmetry and hysteresis): 5.1 % and 11.5 % (EMA), 2.2 % and
+4.2 % (SHA).
 """
 
 import pytest
 
 import twin
 
-REL_RMS_MAX = 0.10  # force tracking with feed-forward: RMS error below 10 % of the reference peak
+# force tracking with feed-forward: RMS error below 15 % of the reference peak (a 1 kN peak on
+# the EMA side's basic volume: the valve's 0.1 % hysteresis alone is +-38 N of force error)
+REL_RMS_MAX = 0.15
 
 
 @pytest.mark.parametrize("name", ["ema-sine-0.2hz", "ema-sine-1hz", "sha-sine-0.2hz",

@@ -108,7 +108,7 @@ def test_valve_edges_are_hopsans_turbulent_orifices():
     h, _ = hps.pack_position_servo(c)
     out = np.zeros(12)
     xv, dp = 0.005, 100e5
-    land_flows(xv / c.spool_stroke_m, 200e5, 100e5, 100e5, 1e5, h[HP_K], h[HP_UL], 0.0,
+    land_flows(xv / c.spool_stroke_m, 200e5, 100e5, 100e5, 1e5, h[HP_K], 0.0, h[HP_UL], 0.0,
                c.laminar_transition_pressure_pa, out)  # fmt: skip
     q_hopsan = (
         c.discharge_coefficient * math.pi * c.spool_diameter_m
@@ -116,7 +116,7 @@ def test_valve_edges_are_hopsans_turbulent_orifices():
     )  # fmt: skip
     assert out[0] == pytest.approx(q_hopsan, rel=1e-6)  # P -> A, laminar region negligible
     assert out[1] == 0.0 and out[2] == 0.0  # A -> T, P -> B closed
-    land_flows(0.99 * c.spool_overlap_m / c.spool_stroke_m, 200e5, 1e5, 1e5, 1e5, h[HP_K],
+    land_flows(0.99 * c.spool_overlap_m / c.spool_stroke_m, 200e5, 1e5, 1e5, 1e5, h[HP_K], 0.0,
                h[HP_UL], 0.0, c.laminar_transition_pressure_pa, out)  # fmt: skip
     assert np.all(out[:4] == 0.0)  # inside the overlap every edge is shut (no leakage)
 

@@ -105,7 +105,7 @@ def test_layers_of_precedence(tmp_path):
                 for s in load_scenario(f, over).stations}  # fmt: skip
 
     assert load_scenario("mission-roll-pitch").station_config("ihl").controller.\
-        proportional_gain_1_n == 1.56e-5  # the sha_station part's default  # fmt: skip
+        proportional_gain_1_n == 1.594e-5  # the sha_station part's default  # fmt: skip
     assert load_scenario("mission-roll-pitch").station_config("ihl").feedforward.\
         command_delay_s == 0.005  # the mission's default for an SHA station  # fmt: skip
     assert kp() == {"ihl": 4e-5, "ihr": 2e-5, "ohl": 2e-5, "ohr": 2e-5, "rud": 2e-5}
@@ -183,5 +183,5 @@ def test_show_cli(capsys):
                  "stations.rud.controller.proportional_gain_1_n=2e-5"]) == 0  # fmt: skip
     out = capsys.readouterr().out
     assert "[stations.rud.controller]" in out and "[stations.ohl.controller]" not in out
-    assert "proportional_gain_1_n = 2e-05  # 1/N | --set | default 1.56e-05" in out
+    assert "proportional_gain_1_n = 2e-05  # 1/N | --set | default 1.594e-05" in out
     assert main(["show", "mission-roll-pitch", "--station", "nope"]) == 2

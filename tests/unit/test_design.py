@@ -11,6 +11,7 @@ from twin.config import load_scenario
 
 PL = np.array([-150e5, -100e5, -50e5, 0.0, 50e5, 100e5, 150e5])
 V = np.array([-0.2, -0.1, -0.02, 0.0, 0.02, 0.1, 0.2])
+SYMMETRIC = {"hydraulics.valve.flow_gain_asymmetry": 0.0, "hydraulics.valve.null_bias": 0.0}
 
 
 def test_zero_load_zero_speed_is_the_highest_loop_gain_unless_overrun():
@@ -19,8 +20,10 @@ def test_zero_load_zero_speed_is_the_highest_loop_gain_unless_overrun():
     (P_L v >= 0). Where the load overruns the piston (P_L v < 0: the DUT pushing the load
     cylinder into its pressurised chamber, the air-load system's usual state) the valve sees
     Ps - Pt + |P_L| and the gain rises by sqrt((Ps - Pt + |P_L|) / (Ps - Pt)): up to +1.8 dB
-    at 150 bar, which the design margin has to cover."""
-    sc = load_scenario("ema-locked-step")
+    at 150 bar, which the design margin has to cover. On the symmetric valve; the shipped
+    valve's flow gain asymmetry s makes the null's side (the negative one, where the leakage
+    lands balance) 1 - s of the other: see the next test."""
+    sc = load_scenario("ema-locked-step", SYMMETRIC)
     g = loop_gain_grid(sc, sc.controller.proportional_gain_1_n, PL, V)
     g0 = g[3, 3]
     for i, pl in enumerate(PL):
@@ -34,6 +37,20 @@ def test_zero_load_zero_speed_is_the_highest_loop_gain_unless_overrun():
                 drop = sup.supply_pressure_pa - sup.return_pressure_pa
                 expected = np.sqrt((drop + abs(pl)) / drop)
                 assert g[i, j] / g0 == pytest.approx(expected, rel=0.03)
+
+
+def test_asymmetric_valve_raises_the_gain_off_null_by_its_asymmetry():
+    """The shipped valve: at zero load and speed the spool sits on the side of its weaker lands
+    (the leakage imbalance of the asymmetry puts the null there), so an operating point on the
+    other side has up to 1/(1 - s) more loop gain than the design point (0.45 dB for s = 5 %)."""
+    sc = load_scenario("ema-locked-step")
+    s = sc.hydraulics.valve.flow_gain_asymmetry
+    sym = loop_gain_grid(load_scenario("ema-locked-step", SYMMETRIC),
+                         sc.controller.proportional_gain_1_n, PL, V)  # fmt: skip
+    g = loop_gain_grid(sc, sc.controller.proportional_gain_1_n, PL, V)
+    ratio = (g / g[3, 3]) / (sym / sym[3, 3])
+    assert np.nanmax(ratio) == pytest.approx(1.0 / (1.0 - s), rel=0.01)
+    assert np.nanmin(ratio) == pytest.approx(1.0, abs=0.01)
 
 
 def test_operating_point_spool_passes_the_flow():

@@ -100,7 +100,9 @@ def test_compiled_ekf_matches_filterpy(lap):
 
 
 def test_opening_curve_reproduces_the_rated_flow():
-    p = CircuitParams()
+    from twin.hydraulics.params import ServoValveParams
+
+    p = CircuitParams(valve=ServoValveParams.ideal())
     a1, a2 = fit_opening_curve(p, 0.7)
     q = 0.7 * (a2 + a1) * np.sqrt(70e5 / p.oil.density_kg_m3)
     assert q == pytest.approx(38 / 60000, rel=1e-3)

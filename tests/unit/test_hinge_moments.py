@@ -44,3 +44,21 @@ def test_load_reference_scaling():
     # the design maximum hinge moment maps to the DUT's maximum load, times the lever ratio
     assert load_reference(10_000.0, s, 40e3, 0.5) == pytest.approx(20e3)
     assert load_reference(-2_500.0, s, 40e3, 1.0) == pytest.approx(-10e3)
+
+
+def test_max_hinge_moment_is_derived_not_chosen():
+    """M_max of [AL] eq. 28 per surface: the hinge moment of full deflection (JSBSim f16.xml's
+    limits) at the dynamic pressure of [AL] 6.4's test point, gamma/2 p M^2 at 5000 m and Mach
+    0.7 (ISA p = 54.05 kPa); a set value replaces the derivation."""
+    from twin.flight.hinge_moments import max_hinge_moment
+
+    q = 0.5 * 1.4 * 54.048e3 * 0.7**2
+    limits = {"elevator": 0.436, "aileron": 0.375, "rudder": 0.524}  # rad, f16.xml
+    for name, s in default_surfaces().items():
+        assert s.max_hinge_moment_n_m == 0.0  # derived
+        assert s.design_dynamic_pressure_pa == pytest.approx(q, rel=1e-3)
+        assert s.max_deflection_rad == limits[name]
+        m = max_hinge_moment(s)
+        assert m == pytest.approx(abs(hinge_moment(s, q, 0.0, 0.0, s.max_deflection_rad)),
+                                  rel=1e-3)  # fmt: skip
+    assert max_hinge_moment(SurfaceParams(max_hinge_moment_n_m=5e3)) == 5e3

@@ -19,8 +19,10 @@ L_PER_MIN = 1e-3 / 60
 
 
 def _circuit(ps_pa=300e5, pt_pa=1e5, **valve):
+    """The ideal valve (critically lapped, symmetric, no null bias) with ``valve`` set: the
+    properties below are those of the lands; the imperfections are tested on their own."""
     return CircuitParams(
-        valve=ServoValveParams(**valve),
+        valve=ServoValveParams.ideal(**valve),
         supply=SupplyParams(supply_pressure_pa=ps_pa, return_pressure_pa=pt_pa),
     )
 
@@ -89,6 +91,56 @@ def test_underlap_too_leaky_is_rejected():
         valve_coefficients(ServoValveParams(underlap=0.05))
 
 
+def _load_flow(p, xs, pl_pa=0.0):
+    mid = 0.5 * (p.supply.supply_pressure_pa + p.supply.return_pressure_pa)
+    qa, qb = valve_port_flows(p, xs, mid + pl_pa / 2, mid - pl_pa / 2)
+    return 0.5 * (qa - qb)
+
+
+def test_null_bias_shifts_the_hydraulic_null():
+    """Zero load flow at the spool position -b: the flow curve of the biased valve is the ideal
+    one shifted by the bias, at any load pressure."""
+    b = 0.005
+    ideal = _circuit()
+    biased = _circuit(null_bias=b)
+    for xs in (-0.3, -0.01, 0.0, 0.02, 0.5):
+        for pl in (0.0, 60e5):
+            assert _load_flow(biased, xs - b, pl) == pytest.approx(
+                _load_flow(ideal, xs, pl), rel=1e-12, abs=1e-18
+            )
+    assert abs(_load_flow(biased, -b)) < 1e-18
+
+
+def test_flow_gain_asymmetry_is_the_ratio_of_the_two_directions():
+    """ISO 10770-1's gain symmetry: the no-load flow gain of negative openings is (1 - s) times
+    that of positive ones (outside the lap and leakage region: exactly on the lands' share)."""
+    s = 0.05
+    p = _circuit(flow_gain_asymmetry=s, null_leakage_flow_m3_s=0.0)
+    q_pos = _load_flow(p, 0.5)
+    q_neg = _load_flow(p, -0.5)
+    assert -q_neg / q_pos == pytest.approx(1.0 - s, rel=1e-12)
+    # the positive side keeps the rated flow
+    sym = _circuit(null_leakage_flow_m3_s=0.0)
+    assert q_pos == pytest.approx(_load_flow(sym, 0.5), rel=1e-12)
+
+
+def test_underlap_doubles_the_flow_gain_inside_the_lap():
+    """With underlap u_l both land pairs are open by u_l at null: inside |x| < u_l the flow gain
+    is twice the gain outside (turbulent lands at equal drops, no load)."""
+    ul = 0.005
+    p = _circuit(underlap=ul)
+    g_in = (_load_flow(p, 0.2 * ul) - _load_flow(p, -0.2 * ul)) / (0.4 * ul)
+    g_out = (_load_flow(p, 0.6) - _load_flow(p, 0.4)) / 0.2
+    assert g_in / g_out == pytest.approx(2.0, rel=1e-3)
+
+
+def test_shipped_valve_has_its_imperfections():
+    """The shipped load valve is not the ideal one (values and sources in ServoValveParams)."""
+    v = ServoValveParams()
+    assert v.null_bias > 0 and v.flow_gain_asymmetry > 0 and v.hysteresis > 0
+    assert ServoValveParams.ideal() == ServoValveParams.ideal(underlap=0.0)
+
+
 def _measured_response(p, f_hz, dt_s=1e-4, amplitude=0.05):
     periods_settle = 20
     periods_measure = 40
@@ -105,8 +157,9 @@ def _measured_response(p, f_hz, dt_s=1e-4, amplitude=0.05):
 
 @pytest.mark.parametrize("f_hz", [100.0, 300.0, 500.0])
 def test_spool_frequency_response_matches_al_eq2(f_hz):
-    """[AL] eq. 2 at 5 % signal: within 0.5 dB and 3 degrees (issue 2)."""
-    p = ServoValveParams()
+    """[AL] eq. 2 at 5 % signal: within 0.5 dB and 3 degrees (issue 2); eq. 2 is linear, the
+    valve's hysteresis is tested on its own below."""
+    p = ServoValveParams.ideal()
     g = _measured_response(p, f_hz)
     h = spool_transfer_function(p, f_hz)
     assert abs(20 * np.log10(abs(g) / abs(h))) < 0.5
@@ -136,7 +189,7 @@ def test_play_operator_hysteresis_width():
 
 
 def test_spool_hysteresis_shows_in_response():
-    p = ServoValveParams(hysteresis=0.02)
+    p = ServoValveParams.ideal(hysteresis=0.02)
     u = np.concatenate([np.linspace(0, 0.1, 2000), np.linspace(0.1, 0.0, 2000)])
     x = spool_response(p, u, 1e-4)
     # at the top the command reverses; the spool lags by the play width on the way down

@@ -40,6 +40,7 @@ __all__ = [
     "LoopMargins",
     "OperatingPoint",
     "StationMechanics",
+    "closed_loop_step",
     "disturbance_response",
     "feedback_response",
     "loop_margins",
@@ -289,3 +290,26 @@ def tune_gain(
         if hi / lo < 1 + 1e-10:
             break
     return loop_margins(np.sqrt(lo * hi), f_hz, plant)
+
+
+def closed_loop_step(
+    scenario,
+    *,
+    load_pressure_pa: float = 0.0,
+    dt_s: float = 1.0e-5,
+    n: int = 2**15,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Step response of the linearised closed force loop of a locked-DUT station, in units of
+    the reference step: the load-cell force :math:`F/F_{ref} = K_p P / (1 + K_p P H)` with the
+    plant :math:`P` of :func:`plant_response` (valve delay exact) and :math:`H` the fed-back
+    signal's dynamics (:func:`feedback_response`), inverted from the frequency response by an
+    inverse FFT (sampling ``dt_s``, ``n`` samples; the response must have decayed within
+    ``n dt_s``). Returns the times [s] and the response [1]."""
+    f = np.fft.rfftfreq(n, dt_s)
+    f[0] = 1e-6 / (n * dt_s)  # the DC value, without dividing by zero in the delay term
+    plant = plant_response(scenario.hydraulics, f, load_pressure_pa=load_pressure_pa,
+                           mech=station_mechanics(scenario))  # fmt: skip
+    kp = scenario.controller.proportional_gain_1_n
+    closed = kp * plant / (1.0 + kp * plant * feedback_response(scenario, f))
+    g = np.fft.irfft(closed, n)  # impulse response times dt
+    return np.arange(n) * dt_s, np.cumsum(g) - 0.5 * g  # trapezoidal step response

@@ -17,10 +17,13 @@ from dataclasses import dataclass, field
 from typing import Any
 
 __all__ = [
+    "CALIBRATED_EMA_MODEL",
+    "CALIBRATED_SHA_MODEL",
     "KINDS",
     "PARTS",
     "RIGS",
     "SHA_SIDE_GAIN_1_N",
+    "TUNED_FEEDFORWARD",
     "Default",
     "Kind",
     "Part",
@@ -31,7 +34,43 @@ __all__ = [
 
 #: twin design of the SHA side at the EMA side's margins, 60 deg phase margin
 #: (tests/unit/test_linear_design.py)
-SHA_SIDE_GAIN_1_N = 1.56e-5
+SHA_SIDE_GAIN_1_N = 1.594e-5
+
+_CAL = ("calibrated: twin calibrate --model {m} --method differential-evolution (seed 0) on the "
+        "run of {m}-calibration-steps, RMS position error {rms}; scripts/calibrate_dut_models.py "
+        "reproduces it (tests/physics/test_dut_calibration.py)")  # fmt: skip
+#: The feed-forward's DUT models as ``twin calibrate`` fitted them on the shipped calibration
+#: records ([AL] 6.1): the part defaults of every station on that part (not the plant's values).
+CALIBRATED_EMA_MODEL = {
+    "rotor_inertia_kg_m2": 0.00216124,
+    "viscous_friction_n_m_s": 0.00891954,
+    "torque_constant_n_m_a": 0.99028,
+}
+CALIBRATED_SHA_MODEL = {
+    "position_gain_1_m": 191.14,
+    "natural_frequency_rad_s": 97.8604,
+    "damping_ratio": 0.635458,
+    "valve_max": 1.0412,
+    "valve_min": -1.00172,
+}
+
+
+def _calibrated(model: str, values: dict[str, float], rms: str) -> dict[str, Default]:
+    src = _CAL.format(m=model, rms=rms)
+    return {f"feedforward.{model}_model.{k}": Default(v, src) for k, v in values.items()}
+
+
+#: The feed-forward link's gain and bias as the twin tuned them ([AL] 6.1.3, Figure 20): the
+#: feedback command minimised on the slow sine of each side (scripts/feedforward_tuning.py).
+TUNED_FEEDFORWARD = {"ema": (1.0006, 0.00150), "sha": (1.0611, 0.00328)}
+
+
+def _tuned(side: str, fb: str) -> dict[str, Default]:
+    gain, bias = TUNED_FEEDFORWARD[side]
+    src = (f"tuned: [AL] 6.1.3 / Figure 20 on {side}-ff-tuning from gain 1, bias 0, the feedback "
+           f"command minimised (RMS {fb} of the valve command's; twin.analysis.feedforward_study."
+           "tune_feedforward, scripts/feedforward_tuning.py)")  # fmt: skip
+    return {"feedforward.gain": Default(gain, src), "feedforward.bias": Default(bias, src)}
 
 
 @dataclass(frozen=True)
@@ -104,6 +143,8 @@ PARTS: dict[str, Part] = {
                     "lever (the margin covers the load cell's ringing on a hard-over: +3 kN, "
                     "tests/physics/test_safety.py)",
                 ),
+                **_calibrated("ema", CALIBRATED_EMA_MODEL, "26 um"),
+                **_tuned("ema", "1.5 %"),
             },
         ),
         Part(
@@ -147,6 +188,8 @@ PARTS: dict[str, Part] = {
                     "assumed: the force limiter at 80 % of the DUTs' 40 kN through the 1:2 lever "
                     "(20 kN on the load side): 0.8 x 20 kN / 1.159e-3 m^2 = 138 bar",
                 ),
+                **_calibrated("sha", CALIBRATED_SHA_MODEL, "34 um"),
+                **_tuned("sha", "6.4 %"),
             },
         ),
         Part(

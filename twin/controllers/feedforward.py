@@ -4,9 +4,15 @@ r"""Feed-forward link of the air-load force controller with model-based DUT spee
 Equation page
 -------------
 **Inverse flow curve.** The valve's static flow curve is "measured" on the twin's own valve model
-at 70 bar valve drop (ports A and B joined, as a valve test bench does), normalised to the
-nominal flow :math:`n = q/\sqrt{\Delta p}` [m^3/(s Pa^0.5)], and its inverse fitted as a
-3rd-degree polynomial :math:`u = c_0 + c_1 n + c_2 n^2 + c_3 n^3` (:func:`fit_inverse_flow`).
+at 70 bar valve drop (ports A and B joined, as a valve test bench does, [AL] 4 and Figure 7a):
+the command is swept slowly from -1 to 1 and back, through the valve's hysteresis (the play
+operator of :mod:`twin.hydraulics.servo_valve`), and the flow read with its null bias, null lap,
+flow gain asymmetry and leakage; normalised to the nominal flow :math:`n = q/\sqrt{\Delta p}`
+[m^3/(s Pa^0.5)], the inverse of both branches is fitted as one 3rd-degree polynomial
+:math:`u = c_0 + c_1 n + c_2 n^2 + c_3 n^3` (:func:`fit_inverse_flow`, [AL] 5.2 and Figure 10).
+Its constant :math:`c_0` is the command of zero flow (minus the null bias); what a cubic cannot
+follow (the kink of the lap, the jump of the asymmetry at null, the hysteresis loop) is left to
+the feedback and to the tuned gain and bias of the link ([AL] 6.1.3).
 
 **Feed-forward command.**
 
@@ -91,6 +97,7 @@ from twin.core.jit import njit
 from twin.core.params import ParamSet, param
 from twin.hydraulics.circuit import CircuitParams
 from twin.hydraulics.params import SupplyParams
+from twin.hydraulics.servo_valve import play_operator
 from twin.hydraulics.steady import valve_port_flows
 
 __all__ = [
@@ -133,7 +140,9 @@ def fit_inverse_flow(
     """Measure the valve's static flow curve on the twin's valve model and fit its inverse.
 
     The curve is taken like on a valve test bench: ports A and B joined, ``pressure_drop_pa``
-    across the valve ([AL] 4: measured at 70 bar), commands from -1 to 1.
+    across the valve ([AL] 4: measured at 70 bar), the command swept quasi-statically from -1 to
+    1 and back (``points`` commands each way) through the valve's hysteresis; the fit is through
+    both branches.
     """
     pt = 1.0e5
     bench = CircuitParams(
@@ -143,9 +152,15 @@ def fit_inverse_flow(
         supply=SupplyParams(supply_pressure_pa=pt + pressure_drop_pa, return_pressure_pa=pt),
         bypass=p.bypass,
     )
-    u = np.linspace(-1.0, 1.0, points)
+    sweep = np.linspace(-1.0, 1.0, points)
+    u = np.concatenate([sweep, sweep[::-1]])
+    spool = np.empty_like(u)
+    state = u[0] - 0.5 * p.valve.hysteresis  # coming from below
+    for i, ui in enumerate(u):
+        state = play_operator(float(ui), state, p.valve.hysteresis)
+        spool[i] = min(max(state, -p.valve.spool_limit), p.valve.spool_limit)
     mid = pt + 0.5 * pressure_drop_pa
-    q = np.array([valve_port_flows(bench, x, mid, mid)[0] for x in u])
+    q = np.array([valve_port_flows(bench, x, mid, mid)[0] for x in spool])
     n = q / math.sqrt(pressure_drop_pa)
     c3, c2, c1, c0 = np.polyfit(n, u, 3)
     fit = InverseFlowFit((float(c0), float(c1), float(c2), float(c3)), 0.0, 0.0, pressure_drop_pa)
@@ -156,13 +171,23 @@ def fit_inverse_flow(
     )  # fmt: skip
 
 
+_UNCALIBRATED = "uncalibrated start of twin calibrate (the station parts carry calibrated values)"
+
+
 @dataclass(frozen=True)
 class EMAModelParams(ParamSet):
-    """DC-equivalent EMA model for speed estimation (defaults: the twin's EMA; calibrate)."""
+    """DC-equivalent EMA model for speed estimation. The calibrated parameters' defaults are
+    data-sheet guesses to start a calibration from; the station parts
+    (:mod:`twin.config.parts`) carry the values ``twin calibrate`` fitted."""
 
-    torque_constant_n_m_a: float = param(1.0, "N m/A", "model of the EMA: calibrate", gt=0.0)
-    rotor_inertia_kg_m2: float = param(2.0e-3, "kg m^2", "model of the EMA: calibrate", gt=0.0)
-    viscous_friction_n_m_s: float = param(2.0e-3, "N m s/rad", "model: calibrate", ge=0.0)
+    torque_constant_n_m_a: float = param(
+        0.98, "N m/A", f"data sheet: 40 kN stall at 32.5 A through the 5 mm lead; {_UNCALIBRATED}",
+        gt=0.0,
+    )  # fmt: skip
+    rotor_inertia_kg_m2: float = param(
+        1.5e-3, "kg m^2", f"data sheet: the motor's rotor alone; {_UNCALIBRATED}", gt=0.0
+    )
+    viscous_friction_n_m_s: float = param(1.0e-3, "N m s/rad", f"guess; {_UNCALIBRATED}", ge=0.0)
     screw_lead_m: float = param(0.005, "m", "EMA data sheet (twin: EMAParams)", gt=0.0)
     current_limit_a: float = param(32.5, "A", "EMA controller (twin: EMAParams)", gt=0.0)
     speed_limit_rad_s: float = param(251.3, "rad/s", "EMA controller", gt=0.0)
@@ -173,18 +198,20 @@ class EMAModelParams(ParamSet):
 
 @dataclass(frozen=True)
 class SHAModelParams(ParamSet):
-    """Second-order SHA model with the flow-pressure relation ([AL] eqs. 10, 11)."""
+    """Second-order SHA model with the flow-pressure relation ([AL] eqs. 10, 11). The calibrated
+    parameters' defaults are guesses to start a calibration from; the station parts
+    (:mod:`twin.config.parts`) carry the values ``twin calibrate`` fitted."""
 
-    position_gain_1_m: float = param(185.0, "1/m", "model: calibrate", gt=0.0)
-    natural_frequency_rad_s: float = param(188.0, "rad/s", "model: calibrate", gt=0.0)
-    damping_ratio: float = param(0.9, "1", "model: calibrate", gt=0.0)
-    valve_max: float = param(1.0, "1", "model: calibrate (max valve position)", gt=0.0)
-    valve_min: float = param(-1.0, "1", "model: calibrate (min valve position)", lt=0.0)
+    position_gain_1_m: float = param(150.0, "1/m", f"guess; {_UNCALIBRATED}", gt=0.0)
+    natural_frequency_rad_s: float = param(150.0, "rad/s", f"guess; {_UNCALIBRATED}", gt=0.0)
+    damping_ratio: float = param(0.7, "1", f"guess; {_UNCALIBRATED}", gt=0.0)
+    valve_max: float = param(1.0, "1", f"max valve position; {_UNCALIBRATED}", gt=0.0)
+    valve_min: float = param(-1.0, "1", f"min valve position; {_UNCALIBRATED}", lt=0.0)
     flow_area_m2: float = param(
-        7.56e-7,
+        7.47e-7,
         "m^2",
-        "model: Cq w x_v,max of [AL] eq. 11 lumped; default gives 0.0607 m/s at no load and "
-        "210 bar (calibrate)",
+        "data sheet: Cq w x_v,max of [AL] eq. 11 lumped, from the SHA's no-load top speed "
+        "0.06 m/s at 210 bar ([AL] 3.2): 1.95e-3 m^2 x 0.06 m/s / sqrt(210e5 Pa / 856 kg/m^3)",
         gt=0.0,
     )
     piston_area_m2: float = param(1.95e-3, "m^2", "SHA data (twin: SHACylinderParams)", gt=0.0)

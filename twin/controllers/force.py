@@ -44,7 +44,7 @@ class ForceControllerParams(ParamSet):
     """Proportional force controller of one air-load station."""
 
     proportional_gain_1_n: float = param(
-        1.29e-5,
+        1.314e-5,
         "1/N",
         "twin design ([AL] 5.1 rule): 60 deg phase margin, 11.0 dB gain margin, 120 Hz "
         "closed-loop bandwidth at zero load and speed, EMA side (twin.analysis.linear)",

@@ -35,7 +35,10 @@ def step_metrics(
     """Response metrics of a step applied at ``t0`` and held to ``t1``.
 
     Returns rise time (10 to 90 %), t63 (time to 63.2 %), overshoot [% of step], and the
-    steady-state error target - mean(y) over the last ``settle_fraction`` of the window.
+    steady-state error target - mean(y) over the last ``settle_fraction`` of the window; and
+    t63 and overshoot of the response relative to its own settled value (the mean over the
+    same last part), ``t63_settled_s`` and ``overshoot_settled_pct``: the response time of a
+    loop whose static error (a P loop's, a valve's null bias) moves where it settles.
     """
     sel = (t >= t0) & (t < t1)
     tt, yy = t[sel], y[sel]
@@ -54,7 +57,12 @@ def step_metrics(
         else max(0.0, (target - peak) / -step * 100.0)
     )
     tail = tt >= t1 - settle_fraction * (t1 - t0)
-    ss = float(target - yy[tail].mean())
+    settled = float(yy[tail].mean())
+    ss = float(target - settled)
+    own = settled - y0
+    t63_own = _crossing(tt, yy, y0 + 0.632 * own, own > 0) if own != 0.0 else float("nan")
+    peak_own = yy.max() if own > 0 else yy.min()
+    over_own = max(0.0, (peak_own - settled) / own * 100.0) if own != 0.0 else float("nan")
     return {
         "t_start_s": float(t0),
         "from_n": y0,
@@ -64,6 +72,8 @@ def step_metrics(
         "t63_s": t63 - t0,
         "overshoot_pct": float(overshoot),
         "steady_state_error_n": ss,
+        "t63_settled_s": t63_own - t0,
+        "overshoot_settled_pct": float(over_own),
     }
 
 

@@ -59,7 +59,7 @@ def default_surfaces() -> dict[str, SurfaceParams]:
             downwash_gradient=0.0,
             ch_alpha_1_rad=-0.12,
             ch_delta_1_rad=-0.35,
-            max_hinge_moment_n_m=14000.0,
+            max_deflection_rad=0.375,
         ),
         "rudder": SurfaceParams(
             area_m2=1.08,
@@ -68,7 +68,7 @@ def default_surfaces() -> dict[str, SurfaceParams]:
             downwash_gradient=0.0,
             ch_alpha_1_rad=-0.10,
             ch_delta_1_rad=-0.30,
-            max_hinge_moment_n_m=8000.0,
+            max_deflection_rad=0.524,
         ),
     }
 

@@ -105,6 +105,7 @@ from twin.hydraulics.slots import (
     HP_ACCP,
     HP_ACCV,
     HP_AIR,
+    HP_ASYM,
     HP_BETA,
     HP_BPT,
     HP_CINT,
@@ -125,6 +126,7 @@ from twin.hydraulics.slots import (
     HP_KP,
     HP_LH,
     HP_LINEV,
+    HP_NB,
     HP_NMAX,
     HP_NPIST,
     HP_NPOLY,
@@ -321,7 +323,8 @@ def _flows(h, s, xs, y, x, v, lf, f, jac, d) -> None:
     # return through b (b = 0 energised, 1 de-energised; in between while it switches)
     bpo = s[HS_BPO]
     if bpo < 1.0:
-        land_flows(xs, ps, pa, pb, pt, h[HP_K], h[HP_UL], h[HP_A0], h[HP_DPL], lf)
+        land_flows(xs + h[HP_NB], ps, pa, pb, pt, h[HP_K], h[HP_ASYM], h[HP_UL], h[HP_A0],
+                   h[HP_DPL], lf)  # fmt: skip
         if bpo > 0.0:
             for i in range(N_HL):
                 lf[i] *= 1.0 - bpo

@@ -63,9 +63,33 @@ class ServoValveParams(ParamSet):
     underlap: float = param(
         0.0,
         "1",
-        "assumed: null lap per land in units of rated opening (>0 underlap, <0 overlap)",
+        "assumed: null lap per land in units of rated opening (>0 underlap, <0 overlap); 0: the "
+        "servo valve's spool is critically lapped ([AL] 1 lists null lap among the valve's "
+        "nonlinearities): a lap of either sign makes the small-signal flow gain at null twice "
+        "or near zero the nominal, and the linear design at null ([AL] 5.1) would design for "
+        "that instead of the valve",
         ge=-0.2,
         le=0.2,
+    )
+    null_bias: float = param(
+        0.005,
+        "1",
+        "assumed: hydraulic null offset in units of rated opening (the command that gives zero "
+        "load flow is -null_bias); 0.5 %, what is left after the null adjustment of a valve with "
+        "electrical feedback (catalogue null shift with temperature up to about 2 %); [AL] 6.1.3 "
+        "biases its feed-forward 'to compensate for a small asymmetry in the servo valve', 6.3.1 "
+        "names 'servo valve null-position tolerances'",
+        ge=-0.05,
+        le=0.05,
+    )
+    flow_gain_asymmetry: float = param(
+        0.02,
+        "1",
+        "assumed: flow gain of negative openings (P-B, A-T) is 1 - this times that of positive "
+        "ones (P-A, B-T); ISO 10770-1's gain symmetry, 2 %, a fifth of the catalogue limit of "
+        "two-stage servo valves (about 10 %); [AL] 6.1.3: 'a small asymmetry in the servo valve'",
+        ge=0.0,
+        lt=0.5,
     )
     null_leakage_flow_m3_s: float = param(
         1.0 * _L_PER_MIN, "m^3/s", "assumed: SPEC 2.1 order 1 L/min at 210 bar", ge=0.0
@@ -77,8 +101,23 @@ class ServoValveParams(ParamSet):
         1.0e5, "Pa", "assumed: pressure drop below which land flow turns laminar", gt=0.0
     )
     hysteresis: float = param(
-        0.0, "1", "assumed: spool hysteresis width in units of command (0 = none)", ge=0.0, le=0.2
+        0.001,
+        "1",
+        "assumed: spool hysteresis width in units of command; 0.1 %: a valve with electrical "
+        "spool-position feedback ([AL] 3.3's Moog valve) closes its spool loop over the torque "
+        "motor's hysteresis (catalogue limits 0.2 to 0.3 %); [AL] 5.1: the reason for no "
+        "integrator in the force loop",
+        ge=0.0,
+        le=0.2,
     )
+
+    @classmethod
+    def ideal(cls, **changes: float) -> ServoValveParams:
+        """This valve critically lapped, symmetric, without null bias and hysteresis (the
+        idealised valve of a textbook analysis), with ``changes`` applied."""
+        perfect = {"underlap": 0.0, "null_bias": 0.0, "flow_gain_asymmetry": 0.0,
+                   "hysteresis": 0.0}  # fmt: skip
+        return cls(**{**perfect, **changes})
 
 
 @dataclass(frozen=True)

@@ -25,18 +25,20 @@ hold delay is added: [AL]'s :math:`\tau_d` was fitted to measured phase margins 
 rig and so already lumps its digital delays.
 
 **Land flows.** Each of the four lands (P-A, A-T, P-B, B-T) is an orifice (:mod:`.orifice`) with
-relative opening :math:`a_{PA} = a_{BT} = \max(\hat x + u_l, 0) + a_0`,
-:math:`a_{AT} = a_{PB} = \max(-\hat x + u_l, 0) + a_0`, where :math:`u_l` is the null lap
-(``underlap``, negative for overlap) and :math:`a_0` a leakage opening chosen so that the valve's
-null leakage (ports blocked, :math:`P_A = P_B = P_s/2`) equals ``null_leakage_flow_m3_s`` at
-``null_leakage_pressure_pa``. The flow coefficient :math:`K` makes the port flow at
-:math:`\hat x = 1` with ports A and B joined (35 bar per land, 70 bar total: the rating bench)
-exactly the rated flow; there the leakage of the opposite land cancels, so with
-:math:`Q_r = q_r/g(\Delta p_r/2)` and :math:`Q_l = q_l/(2 g(p_l/2))`:
-:math:`K = Q_r/(1 + u_l)` and :math:`a_0 = Q_l/K - \max(u_l, 0)`.
+relative opening :math:`a_{PA} = a_{BT} = \max(\hat x_h + u_l, 0) + a_0`,
+:math:`a_{AT} = a_{PB} = \max(-\hat x_h + u_l, 0) + a_0`, where :math:`\hat x_h = \hat x + b`
+is the spool's position from its hydraulic null (``null_bias`` :math:`b`: the command that gives
+zero load flow is :math:`-b`), :math:`u_l` the null lap (``underlap``, negative for overlap) and
+:math:`a_0` a leakage opening chosen so that the valve's null leakage (ports blocked,
+:math:`P_A = P_B = P_s/2`) equals ``null_leakage_flow_m3_s`` at ``null_leakage_pressure_pa``.
+The lands that open for a positive spool (P-A, B-T) have the flow coefficient :math:`K`, the
+other two :math:`(1 - s) K` (``flow_gain_asymmetry`` :math:`s`, ISO 10770-1's gain symmetry).
+:math:`K` makes the port flow at :math:`\hat x_h = 1` with ports A and B joined (35 bar per land,
+70 bar total: the rating bench) exactly the rated flow; there the leakage of the opposite land
+cancels (to first order in :math:`s`), so with :math:`Q_r = q_r/g(\Delta p_r/2)` and
+:math:`Q_l = q_l/(2 g(p_l/2))`: :math:`K = Q_r/(1 + u_l)` and :math:`a_0 = Q_l/K - \max(u_l, 0)`.
 
-Leaves out: flow forces on the spool, pressure feedback, temperature drift, valve asymmetry
-between ports (a symmetric valve is modelled).
+Leaves out: flow forces on the spool, pressure feedback, temperature drift of the null.
 """
 
 from __future__ import annotations
@@ -185,17 +187,20 @@ def spool_step(z, phi, g0, g1, ua: float, ub: float, limit: float) -> None:
 
 
 @njit
-def land_flows(xs, ps, pa, pb, pt, k, underlap, a0, dpl, out) -> None:
+def land_flows(xs, ps, pa, pb, pt, k, asym, underlap, a0, dpl, out) -> None:
     """Flows through the four lands and their pressure derivatives.
 
     Parameters
     ----------
     xs : float
-        Spool position [1, rated opening].
+        Spool position from the hydraulic null [1, rated opening] (the spool state plus the
+        valve's null bias).
     ps, pa, pb, pt : float
         Supply, chamber A, chamber B and return pressures [Pa].
     k : float
-        Flow coefficient [m^3/(s Pa^0.5)].
+        Flow coefficient of the P-A and B-T lands [m^3/(s Pa^0.5)].
+    asym : float
+        Flow gain asymmetry [1]: the P-B and A-T lands have ``(1 - asym) k``.
     underlap, a0 : float
         Null lap and leakage opening [1].
     dpl : float
@@ -206,7 +211,7 @@ def land_flows(xs, ps, pa, pb, pt, k, underlap, a0, dpl, out) -> None:
         throttling power loss sum(q dp) [W] and the supply and return flows [m^3/s].
     """
     o_pos = max(xs + underlap, 0.0) + a0
-    o_neg = max(-xs + underlap, 0.0) + a0
+    o_neg = (max(-xs + underlap, 0.0) + a0) * (1.0 - asym)
     g, dg = orifice_shape(ps - pa, dpl)
     out[HL_Q_PA] = k * o_pos * g
     out[HL_DQ_PA] = k * o_pos * dg

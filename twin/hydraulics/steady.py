@@ -31,7 +31,8 @@ __all__ = [
 
 
 def valve_port_flows(p: CircuitParams, xs: float, pa: float, pb: float) -> tuple[float, float]:
-    """Servo-valve flows into chambers A and B [m^3/s] (vectorised-numpy path)."""
+    """Servo-valve flows into chambers A and B [m^3/s] at spool position ``xs`` [1] (the spool
+    state: the valve's null bias is added here, as in the compiled land flows)."""
     v = p.valve
     c = valve_coefficients(v)
     ps, pt = p.supply.supply_pressure_pa, p.supply.return_pressure_pa
@@ -41,8 +42,9 @@ def valve_port_flows(p: CircuitParams, xs: float, pa: float, pb: float) -> tuple
         (v.laminar_transition_pressure_pa),
         v.underlap,
     )
-    o_pos = max(xs + ul, 0.0) + a0
-    o_neg = max(-xs + ul, 0.0) + a0
+    xh = xs + v.null_bias  # from the hydraulic null (servo_valve.land_flows)
+    o_pos = max(xh + ul, 0.0) + a0
+    o_neg = (max(-xh + ul, 0.0) + a0) * (1.0 - v.flow_gain_asymmetry)
     qa = orifice_flow_array(k, o_pos, ps - pa, dpl) - orifice_flow_array(k, o_neg, pa - pt, dpl)
     qb = orifice_flow_array(k, o_neg, ps - pb, dpl) - orifice_flow_array(k, o_pos, pb - pt, dpl)
     return float(qa), float(qb)

@@ -327,6 +327,8 @@ def valve_params(case: PositionServoCase) -> ServoValveParams:
         null_leakage_flow_m3_s=0.0,
         laminar_transition_pressure_pa=dpl,
         hysteresis=0.0,
+        null_bias=0.0,
+        flow_gain_asymmetry=0.0,
     )
 
 
