@@ -47,13 +47,16 @@ def test_the_command_of_the_issue_reaches_all_five_stations(tmp_path):
     controller.proportional_gain_1_n=3e-5: every station's packed circuit and controller take
     them, and the logged chamber A volume at t = 0 is the basic one plus 2.5 L."""
     base, new = _rows("mission-roll-pitch"), _rows("mission-roll-pitch", MISSION_SET)
-    np.testing.assert_allclose(new.hp[:, HP_VA0] - base.hp[:, HP_VA0], 2.5e-3, rtol=0, atol=1e-15)
+    lumped = [0, 1, 4]  # the SHA stations; the EMA stations hold theirs in containers (Fig. 29)
+    np.testing.assert_allclose(new.hp[lumped, HP_VA0] - base.hp[lumped, HP_VA0], 2.5e-3, rtol=0,
+                               atol=1e-15)  # fmt: skip
+    np.testing.assert_array_equal(new.hp[[2, 3], HP_VCA], 2.5e-3)
     np.testing.assert_array_equal(new.cp[:, FC_KP], 3e-5)
     runs = {}
     for tag, over in (("base", {}), ("set", MISSION_SET)):
         sc = load_scenario("mission-roll-pitch", {**SHORT_MISSION, **over})
         runs[tag] = create_experiment(sc).run(tmp_path / tag).results
-    for st in ("ihl", "ihr", "ohl", "ohr", "rud"):
+    for st in ("ihl", "ihr", "rud"):
         v0 = runs["base"][f"{st}.vol_a"][0]
         assert v0 == pytest.approx(0.145e-3, rel=0.02)  # the basic volume, half of 2.9e-4 m^3
         assert runs["set"][f"{st}.vol_a"][0] == pytest.approx(v0 + 2.5e-3, rel=1e-12)
@@ -65,18 +68,20 @@ def test_the_same_through_a_campaign_file(tmp_path):
         '[campaign]\nname = "m"\nscenario = "mission-roll-pitch"\n'
         'metrics = ["metrics.flight.flight_time_s"]\n'
         '[set]\n"controller.proportional_gain_1_n" = 3e-5\n'
-        '[grid]\n"stations.ohl.hydraulics.cylinder.extra_volume_a_m3" = [0.0, 2.5e-3]\n'
+        '[grid]\n"stations.ohr.hydraulics.cylinder.extra_volume_model" = ["container", "lumped"]\n'
     )
     camp = load_campaign(f)
     assert len(camp.cases) == 2
     pk = [_rows("mission-roll-pitch", dict(c.overrides)) for c in camp.cases]
     np.testing.assert_array_equal(pk[0].cp[:, FC_KP], 3e-5)
     diff = pk[1].hp[:, HP_VA0] - pk[0].hp[:, HP_VA0]
-    np.testing.assert_allclose(diff, [0.0, 0.0, 2.5e-3, 0.0, 0.0], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(diff, [0.0, 0.0, 0.0, 2.5e-3, 0.0], rtol=0, atol=1e-15)
 
 
-def test_al_final_rig_is_expressible_and_each_station_runs_with_its_own(tmp_path):
-    sc = load_scenario("mission-al-final-rig")
+def test_the_mission_is_al_final_rig_and_each_station_runs_with_its_own(tmp_path):
+    """mission-roll-pitch is [AL]'s Figure 29 per station: the EMA side on containers with the
+    mix filter and the EKF, the SHA side on the load pressure; every station's feed-forward on."""
+    sc = load_scenario("mission-roll-pitch")
     pk = create_experiment(sc).pk
     names = sc.station_names
     for i, st in enumerate(names):
@@ -85,7 +90,7 @@ def test_al_final_rig_is_expressible_and_each_station_runs_with_its_own(tmp_path
         assert pk.hp[i, HP_XMODEL] == (1.0 if ema else 0.0), st
         assert pk.hp[i, HP_VCA] == (2.5e-3 if ema else 0.0), st
         assert pk.fp[i, FF_ON] == 1.0, st
-    out = create_experiment(load_scenario("mission-al-final-rig", SHORT_MISSION)).run(tmp_path)
+    out = create_experiment(load_scenario("mission-roll-pitch", SHORT_MISSION)).run(tmp_path)
     assert out.summary["status"] == "completed", out.summary["message"]
     got = out.summary["scenario_parameters"]["stations"]
     assert got["ohl"]["controller"]["feedback"] == "mix_ekf"
@@ -106,9 +111,15 @@ def test_layers_of_precedence(tmp_path):
 
     assert load_scenario("mission-roll-pitch").station_config("ihl").controller.\
         proportional_gain_1_n == 1.594e-5  # the sha_station part's default  # fmt: skip
+    from twin.config.parts import KINDS
+
+    assert KINDS["mission"].defaults["sha_station"]["feedforward.command_delay_s"].value == 0.005
+    # the mission file's station key sits above the kind's default ([AL]'s 5 ms)
     assert load_scenario("mission-roll-pitch").station_config("ihl").feedforward.\
-        command_delay_s == 0.005  # the mission's default for an SHA station  # fmt: skip
-    assert kp() == {"ihl": 4e-5, "ihr": 2e-5, "ohl": 2e-5, "ohr": 2e-5, "rud": 2e-5}
+        command_delay_s == 0.0  # fmt: skip
+    # mission-roll-pitch's own station keys (the EMA side's gain for its volumes) stay above the
+    # extending file's shared key
+    assert kp() == {"ihl": 4e-5, "ihr": 2e-5, "ohl": 1.38e-4, "ohr": 1.38e-4, "rud": 2e-5}
     assert kp({"controller.proportional_gain_1_n": 1e-5}) == dict.fromkeys(
         ("ihl", "ihr", "ohl", "ohr", "rud"), 1e-5)  # fmt: skip
     assert kp({"controller.proportional_gain_1_n": 1e-5,
