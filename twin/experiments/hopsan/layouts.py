@@ -44,3 +44,25 @@ SERVO_CHANNELS = Channels(
     writer="write_servo_row",
     args="r, t, reference, x, v, u, s, xref, diag, force",
 )  # fmt: skip
+
+VCS_CHANNELS = Channels(
+    "valve-cylinder-spring log", "VCSCH", "VCS_CHANNELS",
+    (
+        Channel("time", "s", "simulation time", "t"),
+        Channel("spool_command", "m", "spool demand (4_3_Servo_Valve#in)", "cmd"),
+        Channel("spool_position", "m", "spool position (4_3_Servo_Valve#xv)", "s[HS_X] * xref"),
+        Channel("p_a", "Pa", "chamber A pressure (4_3_Servo_Valve#PA#Pressure)", "s[HS_PA]"),
+        Channel("p_b", "Pa", "chamber B pressure (4_3_Servo_Valve#PB#Pressure)", "s[HS_PB]"),
+        Channel("q_a", "m^3/s", "valve flow into chamber A", "diag[HD_QA]"),
+        Channel("q_b", "m^3/s", "valve flow into chamber B", "diag[HD_QB]"),
+        Channel("q_supply", "m^3/s", "flow from the supply into the valve", "diag[HD_QS]"),
+        Channel("q_tank", "m^3/s", "flow from the valve to the tank", "diag[HD_QT]"),
+        Channel("piston_position", "m", "piston (= mass) displacement from mid stroke", "x"),
+        Channel("piston_velocity", "m/s", "its velocity", "v"),
+        Channel("spring_force", "N", "force in the spring (load cell), + compression",
+                "k_spring * x"),
+        Channel("rod_force", "N", "force of the cylinder rod on the mass", "force"),
+    ),
+    writer="write_vcs_row",
+    args="r, t, cmd, x, v, s, xref, diag, force, k_spring",
+)  # fmt: skip

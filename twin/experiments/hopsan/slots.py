@@ -7,7 +7,7 @@ is stale)."""
 # fmt: off
 
 from twin.core.jit import njit
-from twin.hydraulics.slots import HD_QA, HD_QB, HD_QPUMP, HD_QSREL, HS_PA, HS_PB, HS_PS, HS_VCAV_A, HS_VCAV_B, HS_X
+from twin.hydraulics.slots import HD_QA, HD_QB, HD_QPUMP, HD_QS, HD_QSREL, HD_QT, HS_PA, HS_PB, HS_PS, HS_VCAV_A, HS_VCAV_B, HS_X
 
 # position-servo controller (PSC_*)
 PSC_KP = 0  # m/m: proportional gain
@@ -56,6 +56,37 @@ CHANNELS = (
     ('vol_gas_b', 'm^3', 'volume released at the cavitation floor in chamber B'),
 )
 
+# valve-cylinder-spring log (VCSCH_*)
+VCSCH_TIME = 0  # s: time
+VCSCH_SPOOL_COMMAND = 1  # m: spool_command
+VCSCH_SPOOL_POSITION = 2  # m: spool_position
+VCSCH_P_A = 3  # Pa: p_a
+VCSCH_P_B = 4  # Pa: p_b
+VCSCH_Q_A = 5  # m^3/s: q_a
+VCSCH_Q_B = 6  # m^3/s: q_b
+VCSCH_Q_SUPPLY = 7  # m^3/s: q_supply
+VCSCH_Q_TANK = 8  # m^3/s: q_tank
+VCSCH_PISTON_POSITION = 9  # m: piston_position
+VCSCH_PISTON_VELOCITY = 10  # m/s: piston_velocity
+VCSCH_SPRING_FORCE = 11  # N: spring_force
+VCSCH_ROD_FORCE = 12  # N: rod_force
+N_VCSCH = 13  # channels of the valve-cylinder-spring log
+VCS_CHANNELS = (
+    ('time', 's', 'simulation time'),
+    ('spool_command', 'm', 'spool demand (4_3_Servo_Valve#in)'),
+    ('spool_position', 'm', 'spool position (4_3_Servo_Valve#xv)'),
+    ('p_a', 'Pa', 'chamber A pressure (4_3_Servo_Valve#PA#Pressure)'),
+    ('p_b', 'Pa', 'chamber B pressure (4_3_Servo_Valve#PB#Pressure)'),
+    ('q_a', 'm^3/s', 'valve flow into chamber A'),
+    ('q_b', 'm^3/s', 'valve flow into chamber B'),
+    ('q_supply', 'm^3/s', 'flow from the supply into the valve'),
+    ('q_tank', 'm^3/s', 'flow from the valve to the tank'),
+    ('piston_position', 'm', 'piston (= mass) displacement from mid stroke'),
+    ('piston_velocity', 'm/s', 'its velocity'),
+    ('spring_force', 'N', 'force in the spring (load cell), + compression'),
+    ('rod_force', 'N', 'force of the cylinder rod on the mass'),
+)
+
 
 @njit
 def write_servo_row(r, t, reference, x, v, u, s, xref, diag, force):
@@ -77,3 +108,22 @@ def write_servo_row(r, t, reference, x, v, u, s, xref, diag, force):
     r[c0 + PSCH_FORCE] = force
     r[c0 + PSCH_VOL_GAS_A] = s[HS_VCAV_A]
     r[c0 + PSCH_VOL_GAS_B] = s[HS_VCAV_B]
+
+
+@njit
+def write_vcs_row(r, t, cmd, x, v, s, xref, diag, force, k_spring):
+    """Write one row of the valve-cylinder-spring log (generated)."""
+    c0 = 0
+    r[c0 + VCSCH_TIME] = t
+    r[c0 + VCSCH_SPOOL_COMMAND] = cmd
+    r[c0 + VCSCH_SPOOL_POSITION] = s[HS_X] * xref
+    r[c0 + VCSCH_P_A] = s[HS_PA]
+    r[c0 + VCSCH_P_B] = s[HS_PB]
+    r[c0 + VCSCH_Q_A] = diag[HD_QA]
+    r[c0 + VCSCH_Q_B] = diag[HD_QB]
+    r[c0 + VCSCH_Q_SUPPLY] = diag[HD_QS]
+    r[c0 + VCSCH_Q_TANK] = diag[HD_QT]
+    r[c0 + VCSCH_PISTON_POSITION] = x
+    r[c0 + VCSCH_PISTON_VELOCITY] = v
+    r[c0 + VCSCH_SPRING_FORCE] = k_spring * x
+    r[c0 + VCSCH_ROD_FORCE] = force
