@@ -77,6 +77,15 @@ def main() -> None:
             f"    {name:<34s} {a[0]:6.2f} Hz {a[1] * 1e3:5.2f} mm | {b[0]:6.2f} Hz "
             f"{b[1] * 1e3:5.2f} mm"
         )
+    seg = hps.segment_restarts(hop, case)
+    c = np.array([r["position_m_0.0001"] for r in seg])
+    f = np.array([r["position_m_2.5e-05"] for r in seg])
+    print(
+        f"  restarted from Hopsan's state every 0.1 s ({len(seg)} segments of 50 ms, no chamber "
+        f"cavitated): position RMS {np.median(c) * 1e3:.3f} mm median (max {c.max() * 1e3:.3f} "
+        f"mm); at a 4x finer twin step {np.median(f / c):.2f} of it (the twin's own first-order "
+        "error would be 0.25)"
+    )
     cost = hps.step_cost_us(case)
     print(
         f"  cost per step with logging: twin {cost:.2f} us, Hopsan {hps.HOPSAN_STEP_COST_US:.2f} us"

@@ -56,7 +56,11 @@ HOPSAN_CASE = hps.PositionServoCase()
 XFAIL_LIMIT_CYCLE = (
     "the hunting limit cycle after each step differs by 2 % in frequency between the twin's "
     "linearly implicit Euler and Hopsan's TLM volumes (23.8 vs 24.3 Hz), so its phase at the 1 s "
-    "step (after ~20 cycles) and over 3 s drifts: 2nd peak 4.5 ms early, RMS 2.6 % of the step"
+    "step (after ~20 cycles) and over 3 s drifts: 2nd peak 4.5 ms early, RMS 2.6 % of the step; "
+    "restarted from Hopsan's state segment by segment the twin follows it to 0.05 % of the step "
+    "and a 4x finer twin step removes only about a tenth of that (test_segment_restarts_...): the "
+    "difference that accumulates is not the twin's discretisation but Hopsan's (its TLM delay) "
+    "and the state its log does not give"
 )
 
 
@@ -231,3 +235,22 @@ def test_same_inputs_same_trajectory(twin_run):
     again = hps.run_position_servo(HOPSAN_CASE)
     for key in ("position", "p_a", "p_b", "p_s", "spool"):
         np.testing.assert_array_equal(again[key], twin_run[key])
+
+
+def test_segment_restarts_separate_the_twins_discretisation_from_hopsans(hopsan):
+    """Restarted from Hopsan's logged state every 0.3 s (where no chamber is cavitated) and run
+    50 ms: the twin's position stays within 0.1 % of the step of Hopsan's on every segment
+    (measured 0.20 to 0.29 mm, 0.04 to 0.06 %, except the first segment, before the first peak,
+    1.6 mm), and refining the twin's step by 4 removes about a tenth of it (median ratio 0.91 in
+    position, 0.85 in p_A over every 0.1 s; a first-order error of the twin's would fall to
+    0.25): what remains is Hopsan's transmission-line discretisation (one step of delay in each
+    volume, its damping filters) and the restart (the log has no void volumes or wave states,
+    and the spool rate by a difference of samples 1.5 ms apart)."""
+    rows = hps.segment_restarts(hopsan, HOPSAN_CASE, t_starts_s=np.arange(0.35, 2.95, 0.3))
+    assert len(rows) >= 5
+    coarse = np.array([r["position_m_0.0001"] for r in rows])
+    fine = np.array([r["position_m_2.5e-05"] for r in rows])
+    assert np.all(coarse < 1e-3 * STEP_M)
+    ratio = np.median(fine / coarse)
+    print(f"{len(rows)} segments, RMS {coarse.min():.3g}..{coarse.max():.3g} m, ratio {ratio:.2f}")
+    assert 0.6 < ratio < 1.05  # far from the 0.25 of the twin's first-order error

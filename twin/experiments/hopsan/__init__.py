@@ -19,6 +19,7 @@ from twin.experiments.hopsan.comparison import (
     limit_cycle,
     load_hopsan_run,
     peak,
+    segment_restarts,
 )
 from twin.experiments.hopsan.runner import (
     CHANNELS,
@@ -70,6 +71,7 @@ __all__ = [
     "ringing",
     "run_position_servo",
     "run_valve_cylinder_spring",
+    "segment_restarts",
     "spool_command",
     "steady_force",
     "step_cost_us",

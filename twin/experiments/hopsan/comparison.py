@@ -12,7 +12,7 @@ from twin.experiments.hopsan.case import PositionServoCase
 from twin.experiments.hopsan.runner import START_KEYS
 
 __all__ = ["HOPSAN_CSV", "compare_with_hopsan", "hopsan_state_at", "limit_cycle",
-           "load_hopsan_run", "peak"]  # fmt: skip
+           "load_hopsan_run", "peak", "segment_restarts"]  # fmt: skip
 
 #: Hopsan's own run (HopsanCLI 2.24.0), copied with its provenance.
 HOPSAN_CSV: Path = (
@@ -138,3 +138,47 @@ def compare_with_hopsan(
             "time_error_s": tpt - tph,
         }
     return out
+
+
+def segment_restarts(
+    hopsan: dict[str, np.ndarray],
+    case: PositionServoCase | None = None,
+    *,
+    t_starts_s: np.ndarray | None = None,
+    length_s: float = 0.05,
+    timesteps_s: tuple[float, ...] = (1.0e-4, 2.5e-5),
+    min_pressure_pa: float = 2.0e5,
+) -> list[dict[str, float]]:
+    """The twin restarted from Hopsan's logged state at each of ``t_starts_s`` (default every
+    0.1 s from 0.05 s) and run for ``length_s`` at each of ``timesteps_s``, against Hopsan over
+    the segment: separates the twin's discretisation (its difference shrinks with its step, at
+    first order to a quarter at a quarter of the step) from what it cannot change (Hopsan's
+    transmission-line delays and filters, and the part of the state Hopsan's log does not give).
+
+    Restarts where a chamber is below ``min_pressure_pa`` are skipped (a cavitated chamber's void
+    volume is not in Hopsan's log). Rows: ``t0_s`` (Hopsan's sample restarted from) and per
+    step ``dt`` the RMS differences ``position_m_<dt>`` [m] and ``p_a_pa_<dt>`` [Pa] over
+    Hopsan's samples in the segment.
+    """
+    import dataclasses
+
+    from twin.experiments.hopsan.runner import run_position_servo
+
+    case = case or PositionServoCase()
+    th = hopsan["time"]
+    starts = np.arange(0.05, 2.95, 0.1) if t_starts_s is None else np.asarray(t_starts_s)
+    rows = []
+    for t0 in starts:
+        st = hopsan_state_at(hopsan, float(t0))
+        if min(st["p_a"], st["p_b"]) < min_pressure_pa:
+            continue
+        row = {"t0_s": st["time"]}
+        for dt in timesteps_s:
+            c = dataclasses.replace(case, timestep_s=dt, duration_s=st["time"] + length_s)
+            r = run_position_servo(c, start=st)
+            k = (th >= r["time"][0]) & (th <= r["time"][-1])
+            for key, unit in (("position", "m"), ("p_a", "pa")):
+                d = np.interp(th[k], r["time"], r[key]) - hopsan[key][k]
+                row[f"{key}_{unit}_{dt:g}"] = float(np.sqrt(np.mean(d**2)))
+        rows.append(row)
+    return rows
