@@ -15,6 +15,8 @@ ARGS = {
     "fault_table.py": ["--out", "out", "--no-baseline", "--all"],
     "calibrate_dut_models.py": ["--out", "out", "--max-evals", "200"],
     "feedforward_tuning.py": ["--out", "out", "--duration-s", "1.1", "--iterations", "1"],
+    "feedforward_studies.py": ["--out", "out", "--quick"],
+    "filter_studies.py": ["--out", "out"],
 }
 
 

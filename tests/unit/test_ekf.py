@@ -1,5 +1,7 @@
-"""The compiled EKF of the force loop against filterpy's ExtendedKalmanFilter (issue 5): same
-equations, same input sequence, same estimates to 1e-9."""
+"""The compiled EKF of the force loop against filterpy's ExtendedKalmanFilter (issue 5): the same
+process model written again in numpy, its Jacobian by central differences (so the reference does
+not share the compiled filter's derivation, issue 17), the same input sequence, the same
+estimates to 1e-7; and the analytic Jacobian against finite differences of the compiled model."""
 
 import numpy as np
 import pytest
@@ -8,6 +10,7 @@ from filterpy.kalman import ExtendedKalmanFilter
 from twin.controllers.filters import (
     EKFParams,
     ekf_initial_state,
+    ekf_model,
     ekf_step,
     fit_opening_curve,
     pack_ekf,
@@ -49,24 +52,33 @@ class _ValveEKF(ExtendedKalmanFilter):
         area = k[EKF_A2] * x1 + k[EKF_A1] * x1 * abs(x1)
         return drop, area
 
-    def jacobian(self, u):
+    def f(self, x1, x2, u):
+        """The process model, written again here (numpy, independent of the compiled one)."""
         k = self.k
-        x1, x2 = float(self.x[0, 0]), float(self.x[1, 0])
-        drop, area = self._drop_area(x1, x2)
-        c = k[EKF_TS] * k[EKF_C4BV]
-        f21 = c * k[EKF_CQ] * (k[EKF_A2] + 2 * k[EKF_A1] * abs(x1)) * np.sqrt(drop / k[EKF_RHO])
-        f22 = 1 - c * (k[EKF_CQ] * abs(area) / (2 * np.sqrt(k[EKF_RHO] * drop)) + k[EKF_KL])
-        return np.array([[1 - k[EKF_TS] / k[EKF_TAU], 0.0], [f21, f22]])
-
-    def predict_x(self, u=0):
-        k = self.k
-        x1, x2 = float(self.x[0, 0]), float(self.x[1, 0])
         drop, area = self._drop_area(x1, x2)
         c = k[EKF_TS] * k[EKF_C4BV]
         n1 = x1 * (1 - k[EKF_TS] / k[EKF_TAU]) + k[EKF_TS] / k[EKF_TAU] * u[0]
         n2 = x2 + c * (
             k[EKF_CQ] * area * np.sqrt(drop / k[EKF_RHO]) - k[EKF_KL] * x2 - k[EKF_AP] * u[1]
         )
+        return n1, n2
+
+    def jacobian(self, u):
+        """By central differences of the process model, not the analytic Jacobian: the
+        reference is independent of the compiled filter's derivation."""
+        x = (float(self.x[0, 0]), float(self.x[1, 0]))
+        steps = (1e-7, 1.0)  # spool [1], pressure [Pa]
+        jac = np.zeros((2, 2))
+        for j, h in enumerate(steps):
+            hi = list(x)
+            lo = list(x)
+            hi[j] += h
+            lo[j] -= h
+            jac[:, j] = (np.array(self.f(*hi, u)) - np.array(self.f(*lo, u))) / (2 * h)
+        return jac
+
+    def predict_x(self, u=0):
+        n1, n2 = self.f(float(self.x[0, 0]), float(self.x[1, 0]), u)
         self.x = np.array([[n1], [n2]])
 
 
@@ -89,14 +101,21 @@ def test_compiled_ekf_matches_filterpy(lap):
     ref.P = np.diag([s[EKFS_P11], s[EKFS_P22]])
     ref.Q = np.diag([k[EKF_Q1], k[EKF_Q2]])
     ref.R = np.array([[k[EKF_R]]])
+    dx1 = dx2 = dp = 0.0
     for i in range(n):
         ref.F = ref.jacobian((u1[i], u2[i]))
         ref.predict(u=(u1[i], u2[i]))
         ref.update(np.array([z[i]]), lambda x: np.array([[0.0, 1.0]]), lambda x: x[1:2])
         ekf_step(k, s, u1[i], u2[i], z[i])
-        assert s[EKFS_X1] == pytest.approx(ref.x[0, 0], rel=1e-9, abs=1e-12)
-        assert s[EKFS_X2] == pytest.approx(ref.x[1, 0], rel=1e-9, abs=1e-3)
-        assert s[EKFS_P22] == pytest.approx(ref.P[1, 1], rel=1e-9)
+        # the reference's Jacobian is a central difference (its error largest where the spool
+        # crosses null within a difference step, the |x1| kink): over the 3000 steps the
+        # estimates agree to 1e-7 of their scales (the 0.05 spool command, the 40 bar load
+        # pressure) and the covariance to 1e-7 of itself (measured 5e-9, 1e-10, 3e-9)
+        dx1 = max(dx1, abs(s[EKFS_X1] - ref.x[0, 0]) / 0.05)
+        dx2 = max(dx2, abs(s[EKFS_X2] - ref.x[1, 0]) / 40e5)
+        dp = max(dp, abs(s[EKFS_P22] - ref.P[1, 1]) / ref.P[1, 1])
+    print(f"largest relative differences: x1 {dx1:.2g}, x2 {dx2:.2g}, P22 {dp:.2g}")
+    assert dx1 < 1e-7 and dx2 < 1e-7 and dp < 1e-7
 
 
 def test_opening_curve_reproduces_the_rated_flow():
@@ -106,3 +125,24 @@ def test_opening_curve_reproduces_the_rated_flow():
     a1, a2 = fit_opening_curve(p, 0.7)
     q = 0.7 * (a2 + a1) * np.sqrt(70e5 / p.oil.density_kg_m3)
     assert q == pytest.approx(38 / 60000, rel=1e-3)
+
+
+@pytest.mark.parametrize("x1", [-0.3, -0.01, 0.0005, 0.02, 0.4])
+@pytest.mark.parametrize("x2", [-120e5, -5e5, 0.0, 30e5, 200e5])
+def test_analytic_jacobian_is_the_finite_difference_of_the_model(x1, x2):
+    """F = d f / d x of the compiled process model at states across both flow directions and
+    load pressures, against central differences of the same compiled model (off the kinks:
+    x1 = 0 and the drop floor)."""
+    p = CircuitParams(cylinder=CylinderParams(extra_volume_a_m3=2.5e-3, extra_volume_b_m3=2.5e-3))
+    k = pack_ekf(EKFParams(), p, 1e-4, 3.5e-13)
+    u1, u2 = 0.02, 0.03
+    _, _, f11, f21, f22 = ekf_model(k, x1, x2, u1, u2)
+    h1, h2 = 1e-7, 10.0
+    d11 = (ekf_model(k, x1 + h1, x2, u1, u2)[0] - ekf_model(k, x1 - h1, x2, u1, u2)[0]) / (2 * h1)
+    d21 = (ekf_model(k, x1 + h1, x2, u1, u2)[1] - ekf_model(k, x1 - h1, x2, u1, u2)[1]) / (2 * h1)
+    d12 = (ekf_model(k, x1, x2 + h2, u1, u2)[0] - ekf_model(k, x1, x2 - h2, u1, u2)[0]) / (2 * h2)
+    d22 = (ekf_model(k, x1, x2 + h2, u1, u2)[1] - ekf_model(k, x1, x2 - h2, u1, u2)[1]) / (2 * h2)
+    assert f11 == pytest.approx(d11, rel=1e-9)
+    assert d12 == pytest.approx(0.0, abs=1e-12)
+    assert f21 == pytest.approx(d21, rel=1e-6)
+    assert f22 == pytest.approx(d22, rel=1e-9, abs=1e-12)

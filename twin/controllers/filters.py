@@ -77,6 +77,7 @@ from twin.hydraulics.steady import valve_port_flows
 
 __all__ = [
     "EKFParams",
+    "ekf_model",
     "ekf_step",
     "fit_opening_curve",
     "mix_step",
@@ -109,10 +110,11 @@ class EKFParams(ParamSet):
         gt=0.0,
     )
     measurement_noise_pa: float = param(
-        1.5e4,
+        1.446e4,
         "Pa",
-        "tuned with process_noise_pressure_pa: std of the measured load pressure (0.2 bar "
-        "sensors, pump pulsation) as the innovations show it",
+        "tuned: the mean NIS 1 on ema-option-a-mix-ekf, seed 1 (twin.analysis.filter_study."
+        "tune_ekf_noise); consistent on seed 2 and on option B (tests/regression/"
+        "test_filter_studies.py): the mix output's noise over the piston area",
         gt=0.0,
     )
 
@@ -159,12 +161,10 @@ def ekf_initial_state(load_pressure_pa: float = 0.0) -> np.ndarray:
 
 
 @njit
-def ekf_step(k, s, u1, u2, z) -> float:
-    """One predict (inputs u1 [1], u2 [m/s]) and update (z = measured P_L [Pa]) of the EKF;
-    returns the filtered load pressure [Pa]. ``s`` (N_EKFS,) is updated in place."""
+def ekf_model(k, x1, x2, u1, u2):
+    """The EKF's process model and its analytic Jacobian (equation page): returns the predicted
+    (x1, x2) and the Jacobian's entries F11, F21, F22 (F12 = 0) at the prior (x1, x2)."""
     ts, tau = k[EKF_TS], k[EKF_TAU]
-    x1, x2 = s[EKFS_X1], s[EKFS_X2]
-    p11, p12, p21, p22 = s[EKFS_P11], s[EKFS_P12], s[EKFS_P21], s[EKFS_P22]
     sgn = 1.0 if x1 >= 0.0 else -1.0
     drop = k[EKF_DROP] - sgn * x2
     if drop < 1.0e3:
@@ -172,13 +172,22 @@ def ekf_step(k, s, u1, u2, z) -> float:
     area = k[EKF_A2] * x1 + k[EKF_A1] * x1 * abs(x1)
     root = math.sqrt(drop / k[EKF_RHO])
     c = ts * k[EKF_C4BV]
-    # Jacobian at the prior state
     f11 = 1.0 - ts / tau
     f21 = c * k[EKF_CQ] * (k[EKF_A2] + 2.0 * k[EKF_A1] * abs(x1)) * root
     f22 = 1.0 - c * (k[EKF_CQ] * abs(area) / (2.0 * math.sqrt(k[EKF_RHO] * drop)) + k[EKF_KL])
-    # predict
     nx1 = x1 * f11 + ts / tau * u1
     nx2 = x2 + c * (k[EKF_CQ] * area * root - k[EKF_KL] * x2 - k[EKF_AP] * u2)
+    return nx1, nx2, f11, f21, f22
+
+
+@njit
+def ekf_step(k, s, u1, u2, z) -> float:
+    """One predict (inputs u1 [1], u2 [m/s]) and update (z = measured P_L [Pa]) of the EKF;
+    returns the filtered load pressure [Pa]. ``s`` (N_EKFS,) is updated in place."""
+    x1, x2 = s[EKFS_X1], s[EKFS_X2]
+    p11, p12, p21, p22 = s[EKFS_P11], s[EKFS_P12], s[EKFS_P21], s[EKFS_P22]
+    # predict, with the Jacobian at the prior state
+    nx1, nx2, f11, f21, f22 = ekf_model(k, x1, x2, u1, u2)
     # P = F P F' + Q with F = [[f11, 0], [f21, f22]]
     a11 = f11 * p11
     a12 = f11 * p12

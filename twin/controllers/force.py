@@ -62,11 +62,12 @@ class ForceControllerParams(ParamSet):
         choices=FEEDBACKS.names,
     )
     mix_corner_hz: float = param(
-        1.0,
+        3.16,
         "Hz",
-        "assumed ([AL] 6.2 gives none): the load cell's part is 35 dB down at the 57 Hz loop "
-        "crossover, where option A's small chamber raises that path's gain by 25 dB (measured: "
-        "unstable at 5 Hz, stable at 2 Hz)",
+        "designed ([AL] 6.2 gives none): the highest corner keeping 45 deg phase and 6 dB gain "
+        "margin on option A at its gain (60 deg through the containers' load pressure), where "
+        "the small chamber raises the load cell's path; the friction's error then decays within "
+        "5 / omega_c = 0.25 s (twin.analysis.filter_study.design_mix_corner)",
         gt=0.0,
     )
     mode: str = param(
