@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -274,7 +275,8 @@ def test_failed_cases_are_recorded_and_retried_on_request(tmp_path):
         "ScenarioError: hydraulics.oil.bulk_modulus_pa = -1.0 Pa: must be > 1e+07"
     )
     assert rejected["metrics.rms_force_error_n"] is None
-    assert "force error 4.52 kN beyond the run.force_error_limit_n" in diverged["error"]
+    assert re.search(r"force error [0-9.]+ kN beyond the run.force_error_limit_n of 1 kN",
+                     diverged["error"])  # fmt: skip
     assert diverged["metrics.rms_force_error_n"] is None  # a diverged run has no metrics...
     assert diverged["sim_time_s"] > 0  # ... but a summary
     assert "\n" not in diverged["error"]

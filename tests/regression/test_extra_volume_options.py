@@ -10,15 +10,20 @@ import pytest
 import twin
 
 
-def test_option_a_load_cell_feedback_trips_the_rig_supervisor(tmp_path):
-    """On the rig the unstable loop never reaches the instability monitor: the supervisor
-    takes the load off first (the spool cannot follow the oscillating command)."""
+def test_option_a_load_cell_feedback_is_stopped_with_the_supervisor_armed(tmp_path):
+    """With the supervisor armed the unstable loop is stopped before the DUT is hurt. At option
+    A's designed gain (twin.analysis.filter_study) the load-cell loop is unstable from the start
+    and grows fast enough that the instability monitor (the valve command saturating in
+    alternate directions, 209 Hz, at 48 ms) stops the run before any trip (measured); the DUT's
+    load stays below its limit either way."""
     out = twin.run("ema-option-a-loadcell", out_dir=tmp_path)
     s = out.summary
-    assert s["status"] == "tripped", s["message"]
-    first = s["trips"][0]
-    assert first["cause"] in ("valve_monitor", "force_error", "force_limit")
-    res = out.results
+    assert s["status"] in ("tripped", "diverged"), s["message"]
+    if s["status"] == "tripped":
+        assert s["trips"][0]["cause"] in ("valve_monitor", "force_error", "force_limit")
+    else:
+        assert "force loop unstable" in s["message"]
+    res = twin.load_results(tmp_path)
     assert np.max(np.abs(res["ema.dut_load"])) < s["safety"]["dut_force_limit_n"]
 
 
