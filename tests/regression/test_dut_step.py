@@ -50,3 +50,12 @@ def test_feed_forward_at_least_halves_the_peak_error(table, case):
 
 def test_disturbance_matters_most_at_low_force(table):
     assert _rel(table[(EMA_VH, False)]) < 0.5 * _rel(table[(EMA_V, False)])
+
+
+def test_sha_side_tracks_well_with_the_feed_forward(table):
+    """[AL] 5.2: 'the performance on the SHA side is satisfying'. With the calibrated link the
+    SHA side's peak error is a small part of its reference (measured 13 %, RMS 5.4 %; without
+    the link 49 %)."""
+    r = table[(SHA, True)]
+    assert r["force_error_peak_n"] < 0.2 * r["force_ref_peak_n"]
+    assert r["force_error_rms_n"] < 0.08 * r["force_ref_peak_n"]

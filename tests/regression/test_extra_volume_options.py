@@ -42,14 +42,19 @@ def test_option_a_load_cell_feedback_is_reported_unstable(tmp_path):
     assert np.all(np.isfinite(res["ema.force_meas"]))
 
 
-@pytest.mark.parametrize("name", ["ema-option-a-pressure", "ema-option-a-mix",
-                                  "ema-option-a-mix-ekf", "ema-option-b-loadcell",
-                                  "ema-option-b-mix"])  # fmt: skip
+# RMS force error / reference peak over the run after the DUT's step (measured: option A 10.1,
+# 8.2, 8.3 % at its designed gain, option B 3.3 and 5.0 %; 10 mm step at 5e5 N/m)
+TRACKING_MAX = {"ema-option-a-pressure": 0.12, "ema-option-a-mix": 0.10,
+                "ema-option-a-mix-ekf": 0.10, "ema-option-b-loadcell": 0.05,
+                "ema-option-b-mix": 0.06}  # fmt: skip
+
+
+@pytest.mark.parametrize("name", sorted(TRACKING_MAX))
 def test_stable_feedbacks_track(tmp_path, name):
     out = twin.run(name, out_dir=tmp_path)
     assert out.summary["status"] == "completed", out.summary["message"]
     m = out.summary["metrics"]
-    assert m["force_error_rms_n"] < 0.25 * m["force_ref_peak_n"]
+    assert m["force_error_rms_n"] < TRACKING_MAX[name] * m["force_ref_peak_n"]
 
 
 def _hf(x, dt, window_s=0.005):
