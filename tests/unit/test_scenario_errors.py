@@ -130,6 +130,17 @@ def test_calibrate_cli_on_csv(tmp_path):
     assert "torque_constant_n_m_a" in proc.stdout and "RMS position error" in proc.stdout
     assert (tmp_path / "cal" / "calibration.json").exists()
     assert (tmp_path / "cal" / "calibration.png").exists()
+    # the fitted keys as a scenario fragment a scenario can take: its keys load as overrides
+    import tomllib
+
+    from twin.config import load_scenario
+
+    frag = tomllib.loads((tmp_path / "cal" / "calibrated.toml").read_text())
+    fitted = frag["feedforward"]["ema_model"]
+    assert set(fitted) == {"rotor_inertia_kg_m2", "viscous_friction_n_m_s", "torque_constant_n_m_a"}
+    assert (tmp_path / "cal" / "calibrated.toml").read_text().startswith("# calibrated: ")
+    sc = load_scenario("ema-dut-step-ff", {"feedforward.ema_model": fitted})
+    assert sc.stations[0].ema_model.torque_constant_n_m_a == fitted["torque_constant_n_m_a"]
 
 
 def test_analyze_linear_cli_prints_table_and_writes_bode(tmp_path):
