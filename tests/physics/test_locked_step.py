@@ -43,8 +43,8 @@ def locked_sha(tmp_path_factory):
 
 @pytest.mark.parametrize("side", ["locked", "locked_sha"])
 def test_response_time_near_al(side, request):
-    """[AL] 3.5 ms on both sides; measured (to the settled value) EMA 3.22 / 3.31 / 3.13 ms,
-    SHA side see the closing note (overshoot 6 to 8 %)."""
+    """[AL] 3.5 ms on both sides; measured (to the settled value) EMA 3.22 / 3.31 / 3.11 ms
+    (overshoot 5 to 8 %), SHA 2.95 / 3.00 / 2.97 ms (overshoot 8 to 11 %)."""
     _, _, summ = request.getfixturevalue(side)
     for step in summ["metrics"]["steps"]:
         print(side, step["t63_settled_s"], step["overshoot_settled_pct"])
@@ -53,8 +53,8 @@ def test_response_time_near_al(side, request):
 
 
 _SHA_FASTER = (
-    "SHA side: the nonlinear t63 is 6.3 to 7.5 % below the linear closed loop's (3.01 to 3.05 ms "
-    "against 3.25 ms) and its overshoot 7 to 11 % against 7.3 %, although the open-loop plant "
+    "SHA side: the nonlinear t63 is 7.8 to 9.1 % below the linear closed loop's (2.95 to 3.00 ms "
+    "against 3.25 ms) and its overshoot 8 to 11 % against 7.5 %, although the open-loop plant "
     "agrees to 0.2 dB and 0.6 deg at 10 to 100 Hz (stepped sine); not explained yet"
 )
 
@@ -65,7 +65,8 @@ _SHA_FASTER = (
 )  # fmt: skip
 def test_nonlinear_t63_is_the_linear_closed_loops(side, request):
     """The nonlinear twin's t63 (to its settled value) against the linear closed loop of the same
-    station (twin.analysis.linear.closed_loop_step, at zero load): within 5 % on every step.
+    station (twin.analysis.linear.closed_loop_step, at zero load): within 5 % on every step
+    (EMA: 3.23 ms linear, the steps -0.4, +2.4, -3.8 %).
     [AL] found its nonlinear response "somewhat longer than anticipated from the linear
     analysis"; the twin's is not, because its linear model is linearised from the very valve
     and circuit it simulates (and the stepped sine of test_linear_vs_nonlinear agrees to 0.1 dB)."""
