@@ -17,6 +17,12 @@ ARGS = {
     "feedforward_tuning.py": ["--out", "out", "--duration-s", "1.1", "--iterations", "1"],
     "feedforward_studies.py": ["--out", "out", "--quick"],
     "filter_studies.py": ["--out", "out"],
+    "results_cost.py": ["--duration-s", "0.4", "--repeats", "2", "--out", "out"],
+    "loader_phenomena.py": ["out", "--quick"],
+    "flight_peer.py": ["--demo", "0.3", "--out", "out"],
+    "udp_station_client.py": ["--demo", "0.6", "--out", "out"],
+    "realtime_jitter.py": ["--seconds", "0.3", "--out", "out"],
+    "fmu_dut_bench.py": ["--duration-s", "0.02"],
 }
 
 

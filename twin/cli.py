@@ -1,19 +1,121 @@
-"""The ``twin`` command line: list and run scenarios, plot results.
+"""The ``twin`` command line: list and run scenarios, plot, replay and export results.
 
-Errors a user can cause (bad scenario, bad override) print one line and exit with status 2;
-a run that diverges prints what went unstable and when, keeps its results and exits with 3.
+Every command ends with one line and an exit code on bad input or failure, never a traceback:
+
+====  ==========================================================================================
+0     done (a run completed)
+2     bad input: an option, a scenario, a file or a directory that cannot be used
+3     a run diverged (it keeps its results and says what went unstable and when)
+4     a run tripped the rig supervisor
+5     a run failed (e.g. the disk filled: its rows so far and a summary stay)
+70    an internal error: one line, and the file the full traceback was written to
+130   interrupted by SIGINT (Ctrl-C); 143 by SIGTERM (a run keeps its data and a summary)
+====  ==========================================================================================
+
+What the commands report goes through :mod:`logging` (logger ``twin``): ``-q`` keeps warnings
+and errors only, ``-v`` adds the timings of each stage. A run or replay that takes more than two
+seconds draws a progress bar on a terminal (stderr), never in a pipe or a log.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import logging
+import math
 import os
 import sys
+import tempfile
+import time
+import traceback
 from pathlib import Path
 
-from twin.core.errors import TwinError
+from twin.core.errors import TwinError, shown
+from twin.core.signals import interrupt_on_signals
 
-__all__ = ["main"]
+__all__ = ["build_parser", "format_summary", "main"]
+
+log = logging.getLogger("twin")
+
+EXIT_USAGE, EXIT_DIVERGED, EXIT_TRIPPED, EXIT_FAILED, EXIT_INTERNAL = 2, 3, 4, 5, 70
+EXIT_SIGNAL = {"SIGINT": 130, "SIGTERM": 143}
+
+
+def _line(e: BaseException) -> str:
+    """The first line of an error's message (its type if it has none)."""
+    text = str(e).strip()
+    return text.splitlines()[0] if text else type(e).__name__
+
+
+class UsageError(TwinError):
+    """A command line that cannot be parsed or an option out of range."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (raised, so that :func:`main` prints them)."""
+
+    def error(self, message: str):  # type: ignore[override]
+        raise UsageError(f"{self.prog}: {message} (see {self.prog} --help)")
+
+
+def number(lo: float | None = None, hi: float | None = None, *, integer: bool = False,
+           open_lo: bool = False, unit: str = ""):  # fmt: skip
+    """argparse type: a finite number (an integer with ``integer``) in ``[lo, hi]`` (``(lo,
+    hi]`` with ``open_lo``)."""
+    u = f" {unit}" if unit else ""
+
+    def parse(raw: str):
+        text = raw if raw.isprintable() and 0 < len(raw) <= 40 else shown(raw)
+        try:
+            v = int(raw, 10) if integer else float(raw)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{text}: not {'an integer' if integer else 'a number'}"
+            ) from None
+        if not integer and not math.isfinite(v):
+            raise argparse.ArgumentTypeError(f"{text}: must be finite")
+        if lo is not None and (v <= lo if open_lo else v < lo):
+            op = ">" if open_lo else ">="
+            raise argparse.ArgumentTypeError(f"{text}{u}: must be {op} {lo:g}{u}")
+        if hi is not None and v > hi:
+            raise argparse.ArgumentTypeError(f"{text}{u}: must be <= {hi:g}{u}")
+        return v
+
+    parse.__name__ = "integer" if integer else "number"
+    return parse
+
+
+class _Console(logging.Handler):
+    """Plain messages: info and debug to stdout, warnings and errors to stderr (the streams
+    looked up at each message, so redirections and test captures are followed)."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        stream = sys.stderr if record.levelno >= logging.WARNING else sys.stdout
+        try:
+            stream.write(self.format(record) + "\n")
+            stream.flush()
+        except BrokenPipeError:
+            raise
+        except Exception:  # never let a message end a command
+            self.handleError(record)
+
+
+def _setup_logging(verbosity: int) -> None:
+    """``verbosity`` -1 (``-q``): warnings and errors; 0: info; 1 (``-v``): debug."""
+    if not any(isinstance(h, _Console) for h in log.handlers):
+        h = _Console()
+        h.setFormatter(logging.Formatter("%(message)s"))
+        log.addHandler(h)
+        log.propagate = False
+    log.setLevel({-1: logging.WARNING, 0: logging.INFO}.get(verbosity, logging.DEBUG))
+
+
+def _out(msg: str = "") -> None:
+    log.info(msg)
+
+
+def _quiet() -> bool:
+    return not log.isEnabledFor(logging.INFO)
 
 
 def _fmt(v: object) -> str:
@@ -78,6 +180,7 @@ def format_summary(summary: dict) -> str:
     for k, v in met.items():
         if k not in ("steps", "stations", "flight", "clipped_command_frames"):
             lines.append(f"{k:<22} {_fmt(v)}")
+    lines += _realtime_lines(summary)
     safety = summary.get("safety")
     if safety:
         peaks = ", ".join(f"{st} {f / 1e3:.3g} kN" for st, f in safety["peak_dut_force_n"].items())
@@ -114,6 +217,34 @@ def format_summary(summary: dict) -> str:
     return "\n".join(lines)
 
 
+def _realtime_lines(summary: dict) -> list[str]:
+    """Pacing, packet I/O and DUT-FMU lines of a summary (twin.cosim)."""
+    lines = []
+    rt = summary.get("realtime")
+    if rt and rt["jitter_s"].get("n"):
+        j = rt["jitter_s"]
+        lines.append(
+            f"\nrealtime   {rt['frames']} frames of {rt['frame_s'] * 1e3:.3g} ms: jitter p50 "
+            f"{j['p50'] * 1e6:.0f} us, p99 {j['p99'] * 1e6:.0f} us, max {j['max'] * 1e6:.0f} us; "
+            f"{rt['deadline_misses']} deadline misses"
+        )
+    io = summary.get("packet_io")
+    if io:
+        lat = io["latency_frames"]
+        loss = io["comm_loss"]
+        lines.append(
+            f"packet I/O {io['address']} ({io['mode']}): {io['packets_in']} in, "
+            f"{io['packets_out']} out, {io['packets_rejected']} rejected; latency "
+            + (f"{lat['min']}..{lat['max']} frames (p50 {lat['p50']:g})" if lat["n"] else "-")
+            + (f"; communication lost at t = {loss['time_s']:.6g} s" if loss else "")
+        )
+    dut = summary.get("dut_fmu")
+    if dut and dut["control_ticks"]:
+        lines.append(f"DUT FMU    {dut['control_ticks']} control ticks, "
+                     f"{dut['wall_s_per_tick'] * 1e6:.0f} us per tick in the FMU")  # fmt: skip
+    return lines
+
+
 def _cmd_list(args: argparse.Namespace) -> int:
     from twin.config import list_scenarios, load_scenario
 
@@ -135,58 +266,230 @@ def _cmd_show(args: argparse.Namespace) -> int:
     return 0
 
 
+def _fresh_dir(base: Path) -> Path:
+    """``base`` if it holds no run, else the first ``base-2``, ``base-3``, ... that does not."""
+    from twin.io.rundir import run_state
+
+    if not base.exists() or run_state(base)["status"] == "empty":
+        return base
+    for i in range(2, 10_000):
+        cand = base.with_name(f"{base.name}-{i}")
+        if not cand.exists() or run_state(cand)["status"] == "empty":
+            return cand
+    raise TwinError(f"{base}: 10000 numbered run directories exist; give --out")
+
+
+def _add_files(out: Path, names: list[str]) -> None:
+    """List files the CLI added to a run directory (its figures) in the run's summary, so that
+    --overwrite removes them with the run."""
+    from twin.io.rundir import write_json_atomic
+    from twin.io.summary import read_summary
+
+    try:
+        summ = read_summary(out)
+        files = summ.get("files", [])
+        new = [n for n in names if n not in files and not n.startswith(".")]
+        if new and isinstance(files, list):
+            summ["files"] = [*files, *new]
+            write_json_atomic(out / "summary.json", summ)
+    except (OSError, ValueError, TwinError):
+        pass
+
+
+def _exit_code(summary: dict) -> int:
+    status = summary["status"]
+    if status == "completed":
+        return 0
+    if status == "diverged":
+        return EXIT_DIVERGED
+    if status == "tripped":
+        return EXIT_TRIPPED
+    if status == "interrupted":
+        return EXIT_SIGNAL["SIGTERM" if "SIGTERM" in summary.get("message", "") else "SIGINT"]
+    return EXIT_FAILED
+
+
+def _realtime_overrides(args: argparse.Namespace) -> list[str]:
+    """``--realtime`` and ``--io`` as the [realtime] keys they set."""
+    out = ["realtime.pace=true"] if args.realtime else []
+    if args.io:
+        out.append(f"realtime.io={json.dumps(args.io)}")
+    return out
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from twin.config import load_scenario
-    from twin.experiments import create_experiment
+    from twin.cosim import create_experiment  # with what [dut] fmu and [realtime] ask for
+    from twin.engine.run import Run
+    from twin.io.progress import RunProgress
     from twin.viz.plots import plot_run
 
-    sc = load_scenario(args.scenario, args.set)
-    out = Path(args.out) if args.out else Path("runs") / sc.name
-    sim = create_experiment(sc)
+    t0 = time.perf_counter()
+    sc = load_scenario(args.scenario, [*args.set, *_realtime_overrides(args)])
+    if args.out:
+        out = Path(args.out)
+    else:
+        out = Path("runs") / sc.name
+        if not args.overwrite:
+            fresh = _fresh_dir(out)
+            if fresh != out:
+                _out(f"note       {out} holds a run: writing {fresh} (--overwrite replaces it)")
+            out = fresh
+    log.debug(f"scenario   {sc.name} ({sc.kind}, stations {', '.join(sc.station_names)}) from "
+              f"{sc.source}, resolved in {time.perf_counter() - t0:.3g} s")  # fmt: skip
+    t1 = time.perf_counter()
+    sim = create_experiment(sc, notify=_out)
+    log.debug(f"built      {type(sim).__name__} in {time.perf_counter() - t1:.3g} s")
     view = None
     if args.view:
         from twin.viz.meshcat_view import LiveView
 
         view = LiveView(sim.model, rate_hz=args.view_rate)
-        print(f"live view: {view.web_url}  (loopback only)", flush=True)
+        log.warning(f"live view: {view.web_url}  (loopback only)")
+    # the experiment's own length (a mission adds its settling time to run.duration_s)
+    bar = None if _quiet() else RunProgress(sim.n_total * sim.dt, desc=sc.name)
+    t2 = time.perf_counter()
     try:
-        outcome = sim.run(out, view=view)
+        outcome = Run(sim, view=view, progress=bar).run(out, overwrite=args.overwrite)
     finally:
+        if bar is not None:
+            bar.close()
         if view is not None:
-            print(f"live view: {view.updates} updates")
+            _out(f"live view: {view.updates} updates")
             view.close()
-    png = plot_run(out)
-    print(format_summary(outcome.summary))
-    print(f"\nresults    {out / 'results.h5'}\nsummary    {out / 'summary.json'}\nplot       {png}")
-    if outcome.summary["status"] == "diverged":
-        print(f"error: {outcome.summary['message']}", file=sys.stderr)
-        return 3
-    if outcome.summary["status"] == "tripped":
-        print(f"tripped: {outcome.summary['message']}", file=sys.stderr)
-        return 4
-    return 0 if outcome.summary["status"] == "completed" else 130
+    log.debug(f"ran        {time.perf_counter() - t2:.3g} s (compiled loop loaded or compiled, "
+              "stepping, results, summary)")  # fmt: skip
+    summ = outcome.summary
+    _out(format_summary(summ))
+    lines = [f"\nresults    {out / 'results.h5'}", f"summary    {out / 'summary.json'}"]
+    if summ["status"] in ("completed", "tripped", "diverged", "interrupted"):
+        t3 = time.perf_counter()
+        before = set(os.listdir(out))
+        try:
+            png = plot_run(out)
+            _add_files(out, sorted(set(os.listdir(out)) - before) or [png.name])
+            lines.append(f"plot       {png}")
+        except (TwinError, OSError, KeyError, ValueError) as e:
+            lines.append(f"plot       not made: {_line(e)}")
+        log.debug(f"plotted    in {time.perf_counter() - t3:.3g} s")
+    _out("\n".join(lines))
+    code = _exit_code(summ)
+    if code:
+        print(f"{summ['status']}: {summ['message']}", file=sys.stderr)
+    return code
+
+
+def _cmd_repair(args: argparse.Namespace) -> int:
+    from twin.io.rundir import repair_run, run_state
+
+    path = Path(args.dir)
+    if not path.is_dir():
+        raise TwinError(f"{path}: not a run directory")
+    done = repair_run(path)
+    st = run_state(path)
+    summ = st["summary"] or {}
+    what = f"{st['status']} run of {summ.get('scenario', '?')}" if summ else st["status"]
+    if done:
+        print(f"{path}: {what}; cleared the write flags of {', '.join(done)}: they open in "
+              "h5py, h5dump and MATLAB now")  # fmt: skip
+    else:
+        print(f"{path}: {what}; nothing to repair")
+    return 0
+
+
+def _run_dir(path: str) -> Path:
+    """A directory that holds a run (finished, killed or running), else a one-line error."""
+    from twin.io.rundir import run_state
+
+    p = Path(path)
+    if not p.exists():
+        raise TwinError(f"no run directory {str(p)!r}")
+    if not p.is_dir():
+        raise TwinError(f"{p}: not a directory (give a run's results directory)")
+    if run_state(p)["status"] == "empty":
+        raise TwinError(f"{p}: holds no run (no summary.json or results.h5)")
+    return p
+
+
+def _out_file(path: str, suffix: str) -> Path:
+    p = Path(path)
+    if p.is_dir():
+        raise TwinError(f"{p}: is a directory; give a {suffix} file name")
+    if p.suffix.lower() != suffix:
+        raise TwinError(f"{p}: must end in {suffix}")
+    if not p.parent.is_dir():
+        raise TwinError(f"{p.parent}: no such directory for {p.name}")
+    return p
+
+
+def _cmd_fmu_export(args: argparse.Namespace) -> int:
+    from twin.cosim.fmu_export import export_fmu
+
+    path = export_fmu(args.scenario, _out_file(args.out, ".fmu"), args.set, model=args.model)
+    _out(f"fmu        {path} ({args.model} of {args.scenario}; needs a Python with the twin "
+         "installed where it is imported)")  # fmt: skip
+    return 0
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
+    from twin.io.progress import run_bar
     from twin.viz.replay import export_html, render_mp4
 
     if not args.mp4 and not args.html:
         raise TwinError("replay: give --mp4 FILE and/or --html FILE")
-    if args.mp4:
-        r = render_mp4(args.dir, args.mp4, width=args.width, height=args.height, fps=args.fps,
-                       camera=args.camera, slowdown=args.slowdown)  # fmt: skip
-        print(
-            f"mp4        {r['path']}: {r['frames']} frames, rendered at {r['render_fps']:.1f} fps"
-        )
-    if args.html:
-        print(f"html       {export_html(args.dir, args.html, fps=args.fps)}")
+    run_dir = _run_dir(args.dir)
+    mp4 = _out_file(args.mp4, ".mp4") if args.mp4 else None
+    html = _out_file(args.html, ".html") if args.html else None
+    if mp4 is not None:
+        bar = None
+        if not _quiet():
+            bar = run_bar(0, unit="frames", desc="replay")
+
+        def frames(k: int, n: int) -> None:
+            if bar is not None:
+                bar.total = n
+                bar.update(k - bar.n)
+
+        try:
+            r = render_mp4(run_dir, mp4, width=args.width, height=args.height,
+                           fps=args.fps, camera=args.camera, slowdown=args.slowdown,
+                           progress=frames)  # fmt: skip
+        finally:
+            if bar is not None:
+                bar.close()
+        _out(f"mp4        {r['path']}: {r['frames']} frames of {r['width']}x{r['height']} "
+             f"px, rendered at {r['render_fps']:.1f} fps")  # fmt: skip
+    if html is not None:
+        _out(f"html       {export_html(run_dir, html, fps=args.fps)}")
     return 0
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
     from twin.viz.plots import plot_run
 
-    print(plot_run(args.dir, args.out))
+    run_dir = _run_dir(args.dir)
+    before = set(os.listdir(run_dir))
+    try:
+        png = plot_run(run_dir, args.out)
+    except KeyError as e:
+        raise TwinError(f"{run_dir}: its results lack channel {e}: not a whole run") from None
+    if args.out is None:
+        _add_files(run_dir, sorted(set(os.listdir(run_dir)) - before))
+    _out(str(png))
+    return 0
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from twin.io.export import export_results
+    from twin.io.results import load_results
+
+    fmt, path = next((f, getattr(args, f)) for f in ("csv", "mat", "netcdf") if getattr(args, f))
+    channels = [c for item in args.channels or [] for c in item.split(",") if c]
+    res = load_results(args.dir, lazy=True)  # a missing or broken file: one line
+    res.select(channels, args.station)  # unknown names: one line, before any file is made
+    p = export_results(res, fmt, path, channels, args.station)
+    n = len(res.select(channels, args.station))
+    _out(f"{fmt:<10} {p}: time and {n} channels, {len(res.time)} rows")
     return 0
 
 
@@ -204,18 +507,28 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     )
     from twin.config import parse_overrides
 
+    start = {}
+    for k, v in parse_overrides(args.start).items():
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise TwinError(f"--start {k}={shown(v)}: must be a number (finite, in the "
+                            "parameter's SI unit)")  # fmt: skip
+        start[k] = float(v)
     src = Path(args.source)
     record = str(src)
     if src.is_dir():
-        data = data_from_results(src, args.station)
+        _run_dir(args.source)
+        try:
+            data = data_from_results(src, args.station)
+        except KeyError as e:
+            raise TwinError(f"{src}: no DUT channel {e} (a run of a station with a DUT; "
+                            "--station picks one)") from None  # fmt: skip
         from twin.io.results import load_results
 
         record = f"the run of {load_results(src).attrs.get('scenario', '?')} in {src}"
     elif src.suffix.lower() == ".csv":
         data = CalibrationData.from_csv(src)
     else:
-        raise TwinError(f"source {str(src)!r}: must be a results directory or a .csv file")
-    start = {k: float(v) for k, v in parse_overrides(args.start).items()}
+        raise TwinError(f"source {shown(str(src))}: must be a results directory or a .csv file")
     res = calibrate_dut(args.model, data, start=start, method=args.method,
                         rng=np.random.default_rng(args.seed), max_evals=args.max_evals)  # fmt: skip
     out = Path(args.out) if args.out else (src if src.is_dir() else src.parent)
@@ -225,20 +538,54 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
            f"{record}")  # fmt: skip
     (out / "calibrated.toml").write_text(calibration_toml(res, args.model, how))
     png = res.plot(out / "calibration.png")
-    print(f"calibration of the {args.model.upper()} model by {res.method}: {res.nfev} simulations")
-    print(f"{'parameter':<26} {'initial':>12} {'fitted':>12}  unit")
+    _out(f"calibration of the {args.model.upper()} model by {res.method}: {res.nfev} simulations")
+    if res.success:
+        _out(f"optimiser  converged ({res.message})")
+    elif res.nfev >= args.max_evals:
+        log.warning(f"optimiser  stopped on its budget of --max-evals {args.max_evals} "
+                    f"simulations before converging ({res.message})")  # fmt: skip
+    else:
+        log.warning(f"optimiser  did not converge ({res.message})")
+    bounds = res.at_bounds()
+    specs = {s.name: s for s in res.specs}
+    _out(f"{'parameter':<26} {'initial':>12} {'fitted':>12} {'lower':>12} {'upper':>12}  unit")
     units = {s.name: s.unit for s in DEFAULT_SPECS[args.model]}
     for k, v in res.params.items():
-        print(f"{k:<26} {res.initial_params[k]:12.5g} {v:12.5g}  {units.get(k, '')}")
-    print(
+        mark = f"  AT {bounds[k].upper()} BOUND" if k in bounds else ""
+        _out(f"{k:<26} {res.initial_params[k]:12.5g} {v:12.5g} {specs[k].lower:12.5g} "
+             f"{specs[k].upper:12.5g}  {units.get(k, '')}{mark}")  # fmt: skip
+    if bounds:
+        log.warning(f"at bounds  {', '.join(f'{k} ({b})' for k, b in bounds.items())}: not "
+                    "identified by this record, or the search range is too narrow")  # fmt: skip
+    else:
+        _out("at bounds  none")
+    _out(
         f"RMS position error: initial {res.initial_rms_error_m:.4g} m -> fitted "
         f"{res.rms_error_m:.4g} m (peak residual {np.max(np.abs(res.residual_m)):.4g} m)"
     )
-    print(
+    _out(
         f"\nresult     {out / 'calibration.json'}\nscenario   {out / 'calibrated.toml'} "
         f"(the fitted [{'feedforward.' + args.model + '_model'}] keys)\nplot       {png}"
     )
     return 0
+
+
+def _figure_footer(scenario: str) -> str:
+    """The footer of an analysis figure: scenario, date, twin version (and commit)."""
+    import datetime as dt
+
+    from twin.io.provenance import versions
+
+    v = versions()
+    commit = v.get("git_commit", "")
+    short = commit[:12] + ("-dirty" if commit.endswith("-dirty") else "")
+    return "   |   ".join(
+        [
+            f"scenario {scenario}",
+            dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
+            f"twin {v['twin']}" + (f" (commit {short})" if commit else ""),
+        ]
+    )
 
 
 def _cmd_analyze_linear(args: argparse.Namespace) -> int:
@@ -264,15 +611,15 @@ def _cmd_analyze_linear(args: argparse.Namespace) -> int:
     op = operating_point(p, args.load_pressure, args.speed)
     mech = station_mechanics(sc)
     kp = sc.controller.proportional_gain_1_n
-    print(
+    _out(
         f"station {sc.station} (scenario {sc.name}), operating point P_L = "
         f"{args.load_pressure:g} Pa, v = {args.speed:g} m/s"
     )
-    print(
+    _out(
         f"  spool {op.spool:.4g}, K_q {op.kq_m3_s:.4g} m^3/s, K_c {op.kc_m3_s_pa:.4g} "
         f"m^3/(s Pa), K_v {op.kv_n:.4g} N, w_s {op.ws_rad_s:.4g} rad/s, V {op.volume_m3:.4g} m^3"
     )
-    print(
+    _out(
         f"\n{'model':<8} {'gain [1/N]':>11} {'GM [dB]':>8} {'f_pc [Hz]':>9} {'PM [deg]':>9} "
         f"{'f_gc [Hz]':>9} {'BW [Hz]':>8}"
     )
@@ -284,16 +631,17 @@ def _cmd_analyze_linear(args: argparse.Namespace) -> int:
                          ("design", design_gain(sc, load_pressure_pa=args.load_pressure,
                                                 piston_speed_m_s=args.speed, model=model,
                                                 phase_margin_deg=args.phase_margin))):  # fmt: skip
-            print(
+            _out(
                 f"{model + ' ' + label:<8} {m.gain_1_n:11.4g} {m.gain_margin_db:8.2f} "
                 f"{m.phase_crossover_hz:9.1f} {m.phase_margin_deg:9.2f} "
                 f"{m.gain_crossover_hz:9.1f} {m.bandwidth_hz:8.1f}"
             )
         curves.append((f"{model} model, K_p = {kp:.3g} 1/N", F_HZ, kp * plant))
-    out = Path(args.out) if args.out else Path("runs") / f"linear-{sc.name}.png"
+    out = _out_file(args.out, ".png") if args.out else Path("runs") / f"linear-{sc.name}.png"
     out.parent.mkdir(parents=True, exist_ok=True)
-    bode_figure(curves, out, title=f"open loop L = K_p F/u, {sc.station}")
-    print(f"\nBode plot  {out}")
+    bode_figure(curves, out, title=f"open loop L = K_p F/u, {sc.station}", margins=True,
+                footer=_figure_footer(sc.name))  # fmt: skip
+    _out(f"\nBode plot  {out}")
     return 0
 
 
@@ -305,8 +653,11 @@ def _cmd_analyze_sweep(args: argparse.Namespace) -> int:
     from twin.analysis.sweep import stepped_sine
     from twin.config import load_scenario, parse_overrides
 
+    out = _out_file(args.out, ".png") if args.out else None
     over = parse_overrides(args.set)
     sc = load_scenario(args.scenario, over)
+    if args.frequencies and len(args.frequencies) > 200:
+        raise TwinError(f"--frequencies: {len(args.frequencies)} given, at most 200")
     freqs = np.array(args.frequencies or [5, 10, 20, 50, 100, 150, 200, 300], dtype=float)
     r = stepped_sine(args.scenario, freqs, path=args.path, overrides=over)
     mech = station_mechanics(sc)
@@ -320,19 +671,20 @@ def _cmd_analyze_sweep(args: argparse.Namespace) -> int:
                for m in ("al", "twin")}  # fmt: skip
         at = disturbance_response(sc.hydraulics, freqs, kp, mech=mech)
         what = "closed-loop disturbance F/v [N s/m]"
-    print(f"{args.scenario}: {what}, nonlinear twin (stepped sine) against the twin's linear model")
-    print(f"{'f [Hz]':>8} {'|G| [dB]':>9} {'phase':>8} {'d|G| [dB]':>9} {'dphase':>8}")
+    _out(f"{args.scenario}: {what}, nonlinear twin (stepped sine) against the twin's linear model")
+    _out(f"{'f [Hz]':>8} {'|G| [dB]':>9} {'phase':>8} {'d|G| [dB]':>9} {'dphase':>8}")
     for f, g, lv in zip(freqs, r.response, at, strict=True):
-        print(
+        _out(
             f"{f:8.1f} {20 * np.log10(abs(g)):9.2f} {np.degrees(np.angle(g)):8.2f} "
             f"{20 * np.log10(abs(g) / abs(lv)):9.2f} {np.degrees(np.angle(g / lv)):8.2f}"
         )
-    out = Path(args.out) if args.out else Path("runs") / f"sweep-{sc.name}-{args.path}.png"
+    out = out or Path("runs") / f"sweep-{sc.name}-{args.path}.png"
     out.parent.mkdir(parents=True, exist_ok=True)
     bode_figure([(f"linear, {m} model", F_HZ, v) for m, v in lin.items()], out,
                 title=f"{sc.name}: {what}",
-                points=[("nonlinear twin (stepped sine)", freqs, r.response)])  # fmt: skip
-    print(f"\nBode plot  {out}")
+                points=[("nonlinear twin (stepped sine)", freqs, r.response)],
+                footer=_figure_footer(sc.name))  # fmt: skip
+    _out(f"\nBode plot  {out}")
     return 0
 
 
@@ -342,48 +694,81 @@ def _cmd_campaign_run(args: argparse.Namespace) -> int:
     camp = load_campaign(args.file)
     out = Path(args.out) if args.out else Path("runs") / f"campaign-{camp.name}"
     n_failed = sum(bool(c.error) for c in camp.cases)
-    print(f"campaign   {camp.name}: {len(camp.cases)} cases of {camp.scenario} over "
+    _out(f"campaign   {camp.name}: {len(camp.cases)} cases of {camp.scenario} over "
           f"{', '.join(camp.swept)}" + (f" ({n_failed} rejected by the scenario)" if n_failed
                                           else ""))  # fmt: skip
     if args.dry_run:
         for c in camp.cases:
             vals = ", ".join(f"{k}={v!r}" for k, v in c.params.items())
-            print(f"{c.case_id}  {vals}" + (f"  [error: {c.error}]" if c.error else ""))
+            _out(f"{c.case_id}  {vals}" + (f"  [error: {c.error}]" if c.error else ""))
         return 0
     r = run_campaign(camp, out, workers=args.workers, scheduler=args.scheduler,
-                     retry_failed=args.retry_failed, progress=sys.stderr)  # fmt: skip
-    print(
+                     retry_failed=args.retry_failed, progress=sys.stderr,
+                     tls_ca_file=args.tls_ca_file, tls_cert=args.tls_cert,
+                     tls_key=args.tls_key, insecure=args.insecure)  # fmt: skip
+    _out(
         f"ran        {len(r.executed)} cases ({len(r.failed)} failed) on {r.workers} workers; "
         f"skipped {len(r.skipped_completed)} completed and {len(r.skipped_failed)} failed"
         + ("" if args.retry_failed or not r.skipped_failed else " (--retry-failed runs them)")
     )
     if r.executed and r.cases_s > 0:
-        print(f"time       {r.cases_s:.3g} s for the cases ({r.cases_per_minute:.0f} cases/min), "
+        _out(f"time       {r.cases_s:.3g} s for the cases ({r.cases_per_minute:.0f} cases/min), "
               f"{r.startup_s:.3g} s cluster start, {r.wall_s:.3g} s in all")  # fmt: skip
     if r.stale_dirs:
-        print(
+        _out(
             f"note       {len(r.stale_dirs)} case directories in {out / 'cases'} belong to no "
             "case of this campaign file (other parameters): left there, not in the table"
         )
     for m in r.missing_metrics:
-        print(f"warning: metric {m!r} is in no completed case's summary.json", file=sys.stderr)
-    print(f"table      {r.table_path}\nreport     twin campaign report {out}")
+        log.warning(f"warning: metric {m!r} is in no completed case's summary.json")
+    if r.table_error:
+        _out(f"table      not written: {r.table_error}")
+    else:
+        _out(f"table      {r.table_path}\nreport     twin campaign report {out}")
+    if r.stopped:
+        log.warning(f"stopped: {r.stopped}; free space and run the same command again to resume")
+        return EXIT_FAILED
     if r.interrupted:
-        print("interrupted: run the same command again to resume", file=sys.stderr)
-        return 130
+        log.warning(f"interrupted by {r.signal_name}: run the same command again to resume")
+        return EXIT_SIGNAL.get(r.signal_name, 130)
     return 0
 
 
 def _cmd_campaign_report(args: argparse.Namespace) -> int:
     from twin.campaign import report_campaign
 
-    print(report_campaign(args.dir, top=args.top).text)
+    _out(report_campaign(args.dir, top=args.top).text)
     return 0
 
 
+def _verbosity_options() -> argparse.ArgumentParser:
+    """-q/-v, taken before or after the subcommand (``twin -q run ...``, ``twin run ... -q``)."""
+    common = argparse.ArgumentParser(add_help=False)
+    g = common.add_mutually_exclusive_group()
+    g.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS,
+                   help="warnings and errors only (no summary, no progress bar)")  # fmt: skip
+    g.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS,
+                   help="also the timings of each stage")  # fmt: skip
+    return common
+
+
+class _Sub:
+    """``add_subparsers`` whose parsers all take -q/-v."""
+
+    def __init__(self, sub, common) -> None:
+        self.sub, self.common = sub, common
+
+    def add_parser(self, name: str, **kw) -> argparse.ArgumentParser:
+        return self.sub.add_parser(name, parents=[self.common], **kw)
+
+
+_SET_HELP = "override a scenario value, e.g. --set run.duration_s=0.2 (repeatable)"
+
+
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="twin", description="Iron Bird digital twin")
-    sub = ap.add_subparsers(dest="command", required=True)
+    common = _verbosity_options()
+    ap = _Parser(prog="twin", description="Iron Bird digital twin", parents=[common])
+    sub = _Sub(ap.add_subparsers(dest="command", required=True), common)
     p = sub.add_parser("list", help="list the scenarios")
     p.set_defaults(func=_cmd_list)
     p = sub.add_parser(
@@ -396,26 +781,53 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_show)
     p = sub.add_parser("run", help="run a scenario: results.h5, summary.json and a plot")
     p.add_argument("scenario", help="scenario name (see 'twin list') or path to a .toml file")
-    p.add_argument("--out", help="results directory (default runs/<scenario>)")
-    p.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scenario value, e.g. --set run.duration_s=0.2 (repeatable)",
-    )
+    p.add_argument("--out", help="results directory (default runs/<scenario>, or runs/"
+                   "<scenario>-N if that holds a run)")  # fmt: skip
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace the run the results directory holds")  # fmt: skip
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=_SET_HELP)
     p.add_argument("--view", action="store_true", help="live meshcat view (127.0.0.1 only)")
-    p.add_argument("--view-rate", type=float, default=2.0, help="live view updates per second")
+    p.add_argument("--view-rate", type=number(0, 1000, open_lo=True, unit="Hz"), default=2.0,
+                   help="live view updates per second")  # fmt: skip
+    p.add_argument(
+        "--realtime",
+        action="store_true",
+        help="pace the run to the wall clock, frame by frame (realtime.pace)",
+    )
+    p.add_argument("--io", nargs="?", const="udp://127.0.0.1:5005", metavar="udp://HOST:PORT",
+                   help="exchange packets with a peer every frame, bound to HOST:PORT "
+                   "(realtime.io; without a value udp://127.0.0.1:5005; udp://PORT is "
+                   "loopback; any other address must be named)")  # fmt: skip
     p.set_defaults(func=_cmd_run)
+    p = sub.add_parser("repair", help="make a killed run's HDF5 files open in every tool")
+    p.add_argument("dir", help="results directory of a killed run")
+    p.set_defaults(func=_cmd_repair)
+    fp = sub.add_parser("fmu", help="FMI 2.0 co-simulation FMUs of the twin (pythonfmu)")
+    fsub = _Sub(fp.add_subparsers(dest="fmu_command", required=True), common)
+    p = fsub.add_parser("export", help="an air-load station (or its EMA) as an FMU")
+    p.add_argument("scenario", help="scenario name or .toml path (one air-load station)")
+    p.add_argument("out", help="the FMU file to write (.fmu)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=_SET_HELP)
+    p.add_argument(
+        "--model",
+        choices=("station", "ema"),
+        default="station",
+        help="the station (default), or its EMA under test as a DUT model",
+    )
+    p.set_defaults(func=_cmd_fmu_export)
     p = sub.add_parser("replay", help="render a recorded run: MP4 (offscreen) or meshcat HTML")
     p.add_argument("dir")
     p.add_argument("--mp4", help="MP4 file to write")
     p.add_argument("--html", help="self-contained meshcat HTML animation to write")
-    p.add_argument("--width", type=int, default=640)
-    p.add_argument("--height", type=int, default=360)
-    p.add_argument("--fps", type=float, default=30.0)
+    p.add_argument("--width", type=number(64, 4096, integer=True, unit="px"), default=960,
+                   help="width of the video [px]: the scene and the signal panel "
+                   "beside it")  # fmt: skip
+    p.add_argument("--height", type=number(64, 4096, integer=True, unit="px"), default=540,
+                   help="height of the video [px]")  # fmt: skip
+    p.add_argument("--fps", type=number(0, 240, open_lo=True, unit="1/s"), default=30.0,
+                   help="frames per second of the video")  # fmt: skip
     p.add_argument("--camera", help="MJCF camera name (e.g. overview, side_view)")
-    p.add_argument("--slowdown", type=float, default=1.0, help="2 = half speed")
+    p.add_argument("--slowdown", type=number(0.001, 1000), default=1.0, help="2 = half speed")
     p.set_defaults(func=_cmd_replay)
     p = sub.add_parser(
         "calibrate", help="fit a DUT model (EMA: J_m, B, K_t; SHA: K_p, w, delta, valve limits)"
@@ -429,70 +841,136 @@ def build_parser() -> argparse.ArgumentParser:
         default="complex-rf",
         help="complex-rf (default), differential-evolution, nelder-mead, ...",
     )
-    p.add_argument(
-        "--max-evals",
-        type=int,
-        default=8000,
-        help="simulations at most (Complex-RF stops when it converges)",
-    )
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--max-evals", type=number(1, 1_000_000, integer=True), default=8000,
+                   help="simulations at most (Complex-RF stops when it converges)")  # fmt: skip
+    p.add_argument("--seed", type=number(0, 2**63 - 1, integer=True), default=0)
     p.add_argument("--start", action="append", default=[], metavar="PARAM=VALUE")
     p.add_argument("--out", help="where calibration.json and calibration.png go")
     p.set_defaults(func=_cmd_calibrate)
     an = sub.add_parser("analyze", help="linear analysis and frequency response")
-    asub = an.add_subparsers(dest="analysis", required=True)
+    asub = _Sub(an.add_subparsers(dest="analysis", required=True), common)
     p = asub.add_parser("linear", help="linearised station: gains, margins, design, Bode PNG")
     p.add_argument("target", help="scenario name/path or station (e.g. ema_station)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    p.add_argument("--load-pressure", type=float, default=0.0, help="operating P_L [Pa]")
-    p.add_argument("--speed", type=float, default=0.0, help="operating piston speed [m/s]")
-    p.add_argument("--phase-margin", type=float, default=60.0, help="design target [deg]")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=_SET_HELP)
+    p.add_argument("--load-pressure", type=number(-1e9, 1e9, unit="Pa"), default=0.0,
+                   help="operating P_L [Pa]")  # fmt: skip
+    p.add_argument("--speed", type=number(-100, 100, unit="m/s"), default=0.0,
+                   help="operating piston speed [m/s]")  # fmt: skip
+    p.add_argument("--phase-margin", type=number(0, 90, open_lo=True, unit="deg"), default=60.0,
+                   help="design target [deg]")  # fmt: skip
     p.add_argument("--out", help="Bode PNG path")
     p.set_defaults(func=_cmd_analyze_linear)
     p = asub.add_parser("sweep", help="stepped-sine identification of the nonlinear twin")
     p.add_argument("scenario")
     p.add_argument("--path", choices=("command", "disturbance"), default="command")
-    p.add_argument("--frequencies", type=float, nargs="+", metavar="HZ")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--frequencies", type=number(0, 5000, open_lo=True, unit="Hz"), nargs="+",
+                   metavar="HZ", help="at most 200 frequencies in (0, 5000] Hz")  # fmt: skip
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=_SET_HELP)
     p.add_argument("--out", help="Bode PNG path")
     p.set_defaults(func=_cmd_analyze_sweep)
     cp = sub.add_parser("campaign", help="parameter sweeps and Monte Carlo runs (Dask)")
-    csub = cp.add_subparsers(dest="campaign_command", required=True)
+    csub = _Sub(cp.add_subparsers(dest="campaign_command", required=True), common)
     p = csub.add_parser("run", help="run (or resume) the cases of a campaign file")
-    p.add_argument("file", help="campaign TOML file (see campaigns/)")
-    p.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
+    p.add_argument(
+        "file",
+        help="campaign TOML file, or the name of a shipped one "
+        "(ema-force-loop-tolerances, mission-flight-envelope)",
+    )
+    p.add_argument("--workers", type=number(1, 256, integer=True),
+                   help="local worker processes (default: one per core)")  # fmt: skip
     p.add_argument(
         "--scheduler",
         metavar="ADDRESS",
-        help="existing dask.distributed scheduler, e.g. tcp://127.0.0.1:8786",
+        help="existing dask.distributed scheduler: tls://HOST:PORT with --tls-ca-file, "
+        "--tls-cert and --tls-key; tcp:// only with --insecure",
     )
+    p.add_argument("--tls-ca-file", help="CA certificate of the scheduler (PEM)")
+    p.add_argument("--tls-cert", help="this client's certificate (PEM)")
+    p.add_argument("--tls-key", help="this client's private key (PEM)")
+    p.add_argument("--insecure", action="store_true",
+                   help="allow a plain tcp:// scheduler: anyone who reaches it runs code in its "
+                        "workers")  # fmt: skip
     p.add_argument("--out", help="campaign directory (default runs/campaign-<name>)")
     p.add_argument("--retry-failed", action="store_true", help="run the failed cases again")
     p.add_argument("--dry-run", action="store_true", help="list the cases, run nothing")
     p.set_defaults(func=_cmd_campaign_run)
     p = csub.add_parser("report", help="metrics table, sensitivity plots, worst cases")
     p.add_argument("dir", help="campaign directory")
-    p.add_argument("--top", type=int, default=5, help="worst cases listed per metric")
+    p.add_argument("--top", type=number(1, 10_000, integer=True), default=5,
+                   help="worst cases listed per metric")  # fmt: skip
     p.set_defaults(func=_cmd_campaign_report)
     p = sub.add_parser("plot", help="plot a results directory")
     p.add_argument("dir")
-    p.add_argument("--out")
+    p.add_argument("--out", help="file of the run's main figure (.png, .pdf, .svg, ...; default "
+                   "a PNG in DIR); the run's other figures (a mission's stations) go beside it "
+                   "as OUT-NAME.SUFFIX")  # fmt: skip
     p.set_defaults(func=_cmd_plot)
+    p = sub.add_parser("export", help="one run's channels as CSV, MATLAB .mat or netCDF")
+    p.add_argument("dir", help="results directory (or its results.h5)")
+    fmt = p.add_mutually_exclusive_group(required=True)
+    fmt.add_argument("--csv", metavar="FILE", help="CSV: time and channel columns 'KEY [UNIT]'")
+    fmt.add_argument("--mat", metavar="FILE", help="MATLAB .mat: time, one struct per station, "
+                     "units")  # fmt: skip
+    fmt.add_argument("--netcdf", metavar="FILE", help="netCDF-4: a group per station")
+    p.add_argument("--channels", nargs="+", metavar="NAME",
+                   help="channels to export (ema.force_meas, or force_meas with --station); "
+                   "default every channel")  # fmt: skip
+    p.add_argument("--station", help="only this station's channels (short names)")
+    p.set_defaults(func=_cmd_export)
     return ap
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+def _internal_error(e: BaseException) -> int:
+    """One line, and the full traceback in a new file (never a traceback on the terminal)."""
+    where = "(traceback not written)"
     try:
-        return args.func(args)
+        fd, path = tempfile.mkstemp(prefix="twin-traceback-", suffix=".txt")
+        with os.fdopen(fd, "w") as f:
+            f.write(f"twin {' '.join(sys.argv[1:])}\n\n")
+            f.write("".join(traceback.format_exception(e)))
+        where = f"(full traceback in {path})"
+    except OSError:
+        pass
+    print(f"internal error: {type(e).__name__}: {_line(e)} {where}", file=sys.stderr)
+    return EXIT_INTERNAL
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run one command; returns its exit code (see the module docstring)."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    try:
+        with interrupt_on_signals():
+            for a in argv:
+                if "\0" in a:
+                    raise UsageError(f"argument {shown(a)}: holds a NUL byte")
+            args = build_parser().parse_args(argv)
+            _setup_logging(-1 if getattr(args, "quiet", False)
+                           else int(getattr(args, "verbose", False)))  # fmt: skip
+            return args.func(args)
     except TwinError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+        print(f"error: {_line(e)}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt as e:  # SIGINT or SIGTERM outside a run (a run ends by itself)
+        how = getattr(e, "signal_name", "SIGINT")
+        print(f"interrupted by {how}", file=sys.stderr)
+        return EXIT_SIGNAL.get(how, 130)
     except BrokenPipeError:
         # the output went to a pipe that closed early (twin ... | head): not an error of ours
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 0
+    except OSError as e:  # a path that cannot be read or written
+        what = f"{e.filename}: " if getattr(e, "filename", None) else ""
+        print(f"error: {what}{e.strerror or e}", file=sys.stderr)
+        return EXIT_USAGE
+    except MemoryError:
+        print("error: out of memory", file=sys.stderr)
+        return EXIT_FAILED
+    except RecursionError:
+        print("error: input nested too deeply", file=sys.stderr)
+        return EXIT_USAGE
+    except Exception as e:
+        return _internal_error(e)
 
 
 if __name__ == "__main__":

@@ -2,7 +2,7 @@
 loop *servo valve + cylinder + 10 kg mass + 1e7 N/m spring* case (the second Hopsan peer).
 
 Reference data: HopsanCLI 2.24.0's run at 1e-4 s and its run at 1e-5 s (Hopsan's own step
-sensitivity), copied with their provenance to ``assets/peers/hopsan-valve-cylinder-spring/``;
+sensitivity), copied with their provenance to ``twin/data/peers/hopsan-valve-cylinder-spring/``;
 parameters: twin/experiments/hopsan/vcs_case.py.
 
 Criteria of issue 17: RMS difference of force, chamber pressures and position within 1 % of each

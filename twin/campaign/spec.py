@@ -7,6 +7,7 @@ A campaign file is TOML::
     scenario = "ema-dut-step"          # scenario name, or a .toml path relative to this file
     seed = 1                           # seed of the Monte Carlo draws
     samples = 40                       # Monte Carlo draws (crossed with every grid point)
+    sampling = "random"                # random | latin-hypercube | sobol (scipy.stats.qmc)
     metrics = ["metrics.force_error_rms_n", "metrics.steps.0.rise_time_s"]
 
     [set]                              # fixed overrides of every case
@@ -26,6 +27,11 @@ A campaign file is TOML::
     [link]                             # a key taking another key's value in every case
     "hydraulics.cylinder.extra_volume_b_m3" = "hydraulics.cylinder.extra_volume_a_m3"
 
+``sampling``: ``random`` draws each key from its own stream (seed and key); ``latin-hypercube``
+and ``sobol`` (scrambled, ``samples`` a power of 2) place the points of all Monte Carlo keys
+together, space-filling (:mod:`scipy.stats.qmc`, seeded by ``seed``), each key's coordinate
+then mapped through its distribution's inverse CDF; adding a key changes the design.
+
 Keys are dotted scenario keys exactly as ``twin run --set KEY=VALUE`` takes them. Every key is
 checked against the base scenario before a case runs; a value that the scenario rejects (a draw
 out of a parameter's range) makes that one case fail with the scenario's message.
@@ -38,6 +44,7 @@ import hashlib
 import itertools
 import json
 import math
+import os
 import re
 import tomllib
 import zlib
@@ -46,21 +53,32 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.special import ndtr, ndtri
+from scipy import stats
+from scipy.special import ndtr
 
 from twin.config import Scenario, load_scenario
 from twin.config.keys import scenario_keys as config_keys
-from twin.core.errors import ScenarioError
+from twin.core.errors import ScenarioError, shown
+from twin.core.resources import shipped_path
 
 __all__ = [
     "DISTRIBUTIONS",
+    "SAMPLINGS",
     "Campaign",
     "CampaignError",
     "Case",
     "Distribution",
+    "find_campaign",
+    "list_campaigns",
     "load_campaign",
     "scenario_keys",
 ]
+
+
+#: Cases a campaign may have (assumed: ~1 s a case on two cores makes 10000 cases about 1.5 h;
+#: beyond that a campaign is a batch system's job). Checked before any case is built.
+MAX_CASES = 10_000
+MAX_FILE_BYTES = 1_000_000  # a campaign file is text of a few kB
 
 
 class CampaignError(ScenarioError):
@@ -74,7 +92,11 @@ DISTRIBUTIONS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "normal": (("mean", "std"), ("low", "high")),
     "lognormal": (("median", "sigma"), ("low", "high")),
 }
+#: ``campaign.sampling``: how the Monte Carlo points fill the unit cube before each key's
+#: inverse CDF (``scipy.stats.qmc`` for the space-filling designs).
+SAMPLINGS = ("random", "latin-hypercube", "sobol")
 _CAMPAIGN_KEYS = {
+    "sampling",
     "name",
     "description",
     "scenario",
@@ -109,26 +131,35 @@ class Distribution:
     high: float = math.inf
     source: str = ""
 
-    def sample(self, seed: int, n: int) -> np.ndarray:
-        """``n`` draws; the stream depends on the campaign seed and this key only, so adding
-        or removing another key leaves this key's draws unchanged."""
-        ss = np.random.SeedSequence([seed, zlib.crc32(self.key.encode())])
-        u = np.random.default_rng(ss).random(n)
+    def frozen(self):
+        """The distribution as a frozen :mod:`scipy.stats` distribution (``uniform``,
+        ``loguniform``, ``truncnorm``; the lognormal as a truncated normal of the log, mapped
+        back by :meth:`ppf`)."""
         if self.kind == "uniform":
-            return self.low + (self.high - self.low) * u
+            return stats.uniform(loc=self.low, scale=self.high - self.low)
         if self.kind == "loguniform":
-            return np.exp(np.log(self.low) + (np.log(self.high) - np.log(self.low)) * u)
+            return stats.loguniform(self.low, self.high)
         if self.kind == "normal":
             loc, scale, lo, hi = self.mean, self.std, self.low, self.high
         else:
             loc, scale = math.log(self.median), self.sigma
             lo = math.log(self.low) if self.low > 0 else -math.inf
             hi = math.log(self.high) if math.isfinite(self.high) else math.inf
-        p_lo, p_hi = ndtr((lo - loc) / scale), ndtr((hi - loc) / scale)
-        z = loc + scale * ndtri(p_lo + (p_hi - p_lo) * u)
-        x = z if self.kind == "normal" else np.exp(z)
+        return stats.truncnorm((lo - loc) / scale, (hi - loc) / scale, loc=loc, scale=scale)
+
+    def ppf(self, u: np.ndarray) -> np.ndarray:
+        """Values at the cumulative probabilities ``u`` in [0, 1) (inverse CDF)."""
+        x = self.frozen().ppf(u)
+        if self.kind == "lognormal":
+            x = np.exp(x)
         # the inverse CDF can round a hair past a bound
         return np.clip(x, self.low, self.high)
+
+    def sample(self, seed: int, n: int) -> np.ndarray:
+        """``n`` random draws; the stream depends on the campaign seed and this key only, so
+        adding or removing another key leaves this key's draws unchanged."""
+        ss = np.random.SeedSequence([seed, zlib.crc32(self.key.encode())])
+        return self.ppf(np.random.default_rng(ss).random(n))
 
     def describe(self) -> str:
         u = f" {self.unit}" if self.unit not in ("", "1") else ""
@@ -183,6 +214,7 @@ class Campaign:
     text: str = field(default="", repr=False)
     units: dict[str, str] = field(default_factory=dict, repr=False)
     sources: dict[str, str] = field(default_factory=dict, repr=False)
+    sampling: str = "random"
 
     @property
     def swept(self) -> list[str]:
@@ -193,6 +225,42 @@ class Campaign:
     def parameters(self) -> list[str]:
         """Every per-case parameter column: swept keys, then linked keys."""
         return [*self.swept, *self.links]
+
+
+# ------------------------------------------------------------------ finding campaign files
+
+
+def campaign_dirs() -> list[Path]:
+    """Folders searched for campaigns by name: ``$TWIN_CAMPAIGN_PATH`` (folders separated by
+    ``os.pathsep``), then the shipped ones (package data ``twin/campaigns/``)."""
+    dirs = [Path(p) for p in os.environ.get("TWIN_CAMPAIGN_PATH", "").split(os.pathsep) if p]
+    dirs.append(shipped_path("campaigns"))
+    return dirs
+
+
+def list_campaigns() -> dict[str, Path]:
+    """Shipped and user campaign files by name (a user's folder first)."""
+    found: dict[str, Path] = {}
+    for d in campaign_dirs():
+        if d.is_dir():
+            for p in sorted(d.glob("*.toml")):
+                found.setdefault(p.stem, p)
+    return found
+
+
+def find_campaign(name_or_path: str | Path) -> Path:
+    """The file of a campaign name (``ema-force-loop-tolerances``) or ``.toml`` path."""
+    text = str(name_or_path)
+    if text.endswith(".toml") or os.sep in text or "/" in text:
+        if not Path(text).is_file():
+            raise CampaignError(f"campaign file {shown(text)} does not exist")
+        return Path(text)
+    known = list_campaigns()
+    if text not in known:
+        near = difflib.get_close_matches(text, list(known), n=3, cutoff=0.6)
+        hint = f"; did you mean {', '.join(near)}?" if near else f"; known: {', '.join(known)}"
+        raise CampaignError(f"unknown campaign {shown(text)}{hint}")
+    return known[text]
 
 
 # ------------------------------------------------------------------ scenario keys
@@ -208,7 +276,7 @@ def scenario_keys(sc: Scenario) -> dict[str, tuple[Any, str]]:
 
 
 def _fmt_value(v: Any, unit: str) -> str:
-    return f"{v!r}" + (f" {unit}" if unit not in ("", "1") else "")
+    return f"{shown(v)}" + (f" {unit}" if unit not in ("", "1") else "")
 
 
 def _flatten(table: dict[str, Any], prefix: str, stop) -> dict[str, Any]:
@@ -235,7 +303,7 @@ def _number(where: str, name: str, v: Any, unit: str) -> float:
 
 def _distribution(key: str, spec: Any, unit: str, where: str) -> Distribution:
     if not isinstance(spec, dict):
-        raise CampaignError(f"{where} = {spec!r}: must be a table with a 'distribution'")
+        raise CampaignError(f"{where} = {shown(spec)}: must be a table with a 'distribution'")
     kind = spec.get("distribution")
     if kind not in DISTRIBUTIONS:
         raise CampaignError(
@@ -314,8 +382,9 @@ def _jsonable(v: Any) -> Any:
 
 
 def load_campaign(path: str | Path) -> Campaign:
-    """Read and validate a campaign file; every case's scenario is resolved (and hashed) here,
-    before anything runs.
+    """Read and validate a campaign file (a path, or the name of a shipped campaign or of one in
+    ``$TWIN_CAMPAIGN_PATH``); every case's scenario is resolved (and hashed) here, before anything
+    runs.
 
     Raises
     ------
@@ -323,14 +392,22 @@ def load_campaign(path: str | Path) -> Campaign:
         Unknown key in the campaign file, unknown scenario key, bad distribution, bad metric
         path, or a fixed override that the base scenario rejects.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise CampaignError(f"campaign file {str(path)!r} does not exist")
-    text = path.read_text()
+    path = find_campaign(path)
     try:
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise CampaignError(f"{path.name}: {size} bytes, a campaign file is at most "
+                                f"{MAX_FILE_BYTES}")  # fmt: skip
+        text = path.read_text()
         data = tomllib.loads(text)
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
         raise CampaignError(f"{path.name}: not valid TOML: {e}") from None
+    except RecursionError:
+        raise CampaignError(f"{path.name}: nested too deeply") from None
+    except ValueError as e:  # an integer beyond Python's 4300-digit limit
+        raise CampaignError(f"{path.name}: not a usable TOML value: {e}") from None
+    except OSError as e:
+        raise CampaignError(f"{path}: cannot read: {e.strerror or e}") from None
     for k in data:
         if k not in _TOP_KEYS:
             raise CampaignError(
@@ -350,22 +427,22 @@ def load_campaign(path: str | Path) -> Campaign:
     name, desc, scen = head["name"], head.get("description", ""), head["scenario"]
     for k, v in (("name", name), ("description", desc), ("scenario", scen)):
         if not isinstance(v, str) or (k != "description" and not v):
-            raise CampaignError(f"campaign.{k} = {v!r}: must be a non-empty string")
-    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
+            raise CampaignError(f"campaign.{k} = {shown(v)}: must be a non-empty string")
+    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}", name):
         raise CampaignError(
             f"campaign.name = {name!r}: letters, digits, '_', '.' and '-' only (it names the "
             "campaign directory)"
         )
     seed = head.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise CampaignError(f"campaign.seed = {seed!r}: must be an integer >= 0")
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= 2**63 - 1:
+        raise CampaignError(f"campaign.seed = {shown(seed)}: must be an integer in [0, 2**63)")
     metrics = head["metrics"]
     if (
         not isinstance(metrics, list)
         or not metrics
         or not all(isinstance(m, str) and m for m in metrics)
     ):
-        raise CampaignError(f"campaign.metrics = {metrics!r}: must be a list of dotted paths")
+        raise CampaignError(f"campaign.metrics = {shown(metrics)}: must be a list of dotted paths")
     clash = [m for m in metrics if m in RESERVED_COLUMNS]
     if clash:
         raise CampaignError(
@@ -373,11 +450,11 @@ def load_campaign(path: str | Path) -> Campaign:
             "into summary.json such as 'metrics.rms_force_error_n'"
         )
     if len(set(metrics)) != len(metrics):
-        raise CampaignError(f"campaign.metrics = {metrics!r}: a metric is listed twice")
+        raise CampaignError(f"campaign.metrics = {shown(metrics)}: a metric is listed twice")
     smaller = head.get("smaller_is_worse", [])
     if not isinstance(smaller, list) or any(m not in metrics for m in smaller):
         raise CampaignError(
-            f"campaign.smaller_is_worse = {smaller!r}: must list metrics of campaign.metrics"
+            f"campaign.smaller_is_worse = {shown(smaller)}: must list metrics of campaign.metrics"
         )
 
     scen_path = Path(scen)
@@ -426,13 +503,21 @@ def load_campaign(path: str | Path) -> Campaign:
                 )
             values = spec["values"]
         if not isinstance(values, list) or not values:
-            raise CampaignError(f"{where} = {values!r}: must be a non-empty list of values")
+            raise CampaignError(f"{where} = {shown(values)}: must be a non-empty list of values")
         grid[key] = [_jsonable(v) for v in values]
     samples = head.get("samples", 1 if not mc_raw else None)
     if mc_raw and samples is None:
         raise CampaignError("campaign.samples: Monte Carlo needs the number of draws")
     if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-        raise CampaignError(f"campaign.samples = {samples!r}: must be an integer >= 1")
+        raise CampaignError(f"campaign.samples = {shown(samples)}: must be an integer >= 1")
+    n_cases = samples * math.prod(len(v) for v in grid.values())
+    if n_cases > MAX_CASES:
+        factors = [f"{len(v)} {k}" for k, v in grid.items()]
+        factors += [f"{samples} samples"] if mc_raw else []
+        raise CampaignError(
+            f"{path.name}: {n_cases} cases ({' x '.join(factors)}), at most {MAX_CASES}: "
+            "split the campaign"
+        )
     if samples != 1 and not mc_raw:
         raise CampaignError(f"campaign.samples = {samples!r}: there is no [montecarlo] table")
     mc = {
@@ -451,7 +536,17 @@ def load_campaign(path: str | Path) -> Campaign:
     except ScenarioError as e:
         raise CampaignError(f"[set]: {e}") from None
 
-    draws = {key: d.sample(seed, samples) for key, d in mc.items()}
+    sampling = head.get("sampling", "random")
+    if sampling not in SAMPLINGS:
+        raise CampaignError(f"campaign.sampling = {sampling!r}: must be one of {list(SAMPLINGS)}")
+    if sampling == "sobol" and samples & (samples - 1):
+        raise CampaignError(
+            f"campaign.samples = {samples}: Sobol sampling needs a power of 2 (e.g. "
+            f"{1 << (samples.bit_length() - 1)} or {1 << samples.bit_length()})"
+        )
+    if sampling != "random" and not mc:
+        raise CampaignError(f"campaign.sampling = {sampling!r}: there is no [montecarlo] table")
+    draws = _draws(mc, seed, samples, sampling)
     combos = list(itertools.product(*grid.values())) if grid else [()]
     cases = []
     for gi, combo in enumerate(combos):
@@ -488,7 +583,23 @@ def load_campaign(path: str | Path) -> Campaign:
         text=text,
         units=units,
         sources={**sources, **{k: d.source for k, d in mc.items()}},
+        sampling=sampling,
     )
+
+
+def _draws(mc: dict[str, Distribution], seed: int, n: int, sampling: str
+           ) -> dict[str, np.ndarray]:  # fmt: skip
+    """``n`` values of every Monte Carlo key by the campaign's sampling."""
+    if sampling == "random" or not mc:
+        return {key: d.sample(seed, n) for key, d in mc.items()}
+    from scipy.stats import qmc
+
+    rng = np.random.default_rng(seed)
+    if sampling == "latin-hypercube":
+        u = qmc.LatinHypercube(d=len(mc), rng=rng).random(n)
+    else:
+        u = qmc.Sobol(d=len(mc), scramble=True, rng=rng).random(n)
+    return {key: d.ppf(u[:, j]) for j, (key, d) in enumerate(mc.items())}
 
 
 def _file_sha(path: str) -> str:

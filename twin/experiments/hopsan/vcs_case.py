@@ -3,9 +3,10 @@ hydraulic components (the second Hopsan peer).
 
 Peer reference ([VCS]): the model ``valve_cylinder_spring.hmf`` (derived from Hopsan's example
 *Position Servo*; Hopsan, Linköping University, default component library, Apache-2.0) and its
-runs by HopsanCLI 2.24.0 at 1e-4 s and 1e-5 s, kept in ``assets/peers/hopsan-valve-cylinder-
-spring/`` (provenance in the README there). Only Hopsan's data and parameter values are used, no
-Hopsan code; the component equations are those the shared README states.
+runs by HopsanCLI 2.24.0 at 1e-4 s and 1e-5 s, kept in
+``twin/data/peers/hopsan-valve-cylinder-spring/`` (provenance in the README there). Only Hopsan's
+data and parameter values are used, no Hopsan code; the component equations are those the shared
+README states.
 
 Equation page
 -------------

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from twin.core.errors import ParameterError
+from twin.core.resources import shipped_path
 
 __all__ = [
     "COMPARED",
@@ -19,7 +20,7 @@ __all__ = [
     "steady_force",
 ]
 
-_DIR = Path(__file__).resolve().parents[3] / "assets" / "peers" / "hopsan-valve-cylinder-spring"
+_DIR = shipped_path("data", "peers", "hopsan-valve-cylinder-spring")
 #: Hopsan's reference run at 1e-4 s and its 1e-5 s run (HopsanCLI 2.24), copied with provenance.
 VCS_CSV: Path = _DIR / "hopsan_2.24_valve_cylinder_spring_ts1e-4.csv"
 VCS_CSV_FINE: Path = _DIR / "hopsan_2.24_valve_cylinder_spring_ts1e-5.csv"
