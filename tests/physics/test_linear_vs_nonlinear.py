@@ -14,9 +14,10 @@ from twin.analysis.linear import disturbance_response, plant_response, station_m
 from twin.analysis.sweep import stepped_sine
 from twin.config import load_scenario
 
-# The linear model has no valve hysteresis: the shipped valve's 0.3 % play takes up to 7 dB
-# off the first harmonic at 5 Hz at the sweep's small amplitude (measured), so it is off here;
-# the comparison is of the linearised plant with the nonlinear one it is linearised from.
+# The linear model has no valve hysteresis: the shipped valve's 0.1 % play takes 2.6 dB and
+# 20 deg off the first harmonic at 5 Hz (1.2 dB / 12 deg at 10 Hz) at the sweep's small
+# amplitude (measured), so it is off here; the comparison is of the linearised plant with the
+# nonlinear one it is linearised from.
 LINEAR_VALVE = {"hydraulics.valve.hysteresis": 0.0}
 NO_FRICTION = {
     **LINEAR_VALVE,
