@@ -499,7 +499,12 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     import numpy as np
 
     from twin.analysis.calibration import CalibrationData
-    from twin.analysis.dut_calibration import DEFAULT_SPECS, calibrate_dut, data_from_results
+    from twin.analysis.dut_calibration import (
+        DEFAULT_SPECS,
+        calibrate_dut,
+        calibration_toml,
+        data_from_results,
+    )
     from twin.config import parse_overrides
 
     start = {}
@@ -509,6 +514,7 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
                             "parameter's SI unit)")  # fmt: skip
         start[k] = float(v)
     src = Path(args.source)
+    record = str(src)
     if src.is_dir():
         _run_dir(args.source)
         try:
@@ -516,6 +522,9 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
         except KeyError as e:
             raise TwinError(f"{src}: no DUT channel {e} (a run of a station with a DUT; "
                             "--station picks one)") from None  # fmt: skip
+        from twin.io.results import load_results
+
+        record = f"the run of {load_results(src).attrs.get('scenario', '?')} in {src}"
     elif src.suffix.lower() == ".csv":
         data = CalibrationData.from_csv(src)
     else:
@@ -525,6 +534,9 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else (src if src.is_dir() else src.parent)
     out.mkdir(parents=True, exist_ok=True)
     (out / "calibration.json").write_text(json.dumps(res.to_dict(), indent=2, default=float))
+    how = (f"twin calibrate --model {args.model} --method {args.method} --seed {args.seed} on "
+           f"{record}")  # fmt: skip
+    (out / "calibrated.toml").write_text(calibration_toml(res, args.model, how))
     png = res.plot(out / "calibration.png")
     _out(f"calibration of the {args.model.upper()} model by {res.method}: {res.nfev} simulations")
     if res.success:
@@ -551,7 +563,10 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
         f"RMS position error: initial {res.initial_rms_error_m:.4g} m -> fitted "
         f"{res.rms_error_m:.4g} m (peak residual {np.max(np.abs(res.residual_m)):.4g} m)"
     )
-    _out(f"\nresult     {out / 'calibration.json'}\nplot       {png}")
+    _out(
+        f"\nresult     {out / 'calibration.json'}\nscenario   {out / 'calibrated.toml'} "
+        f"(the fitted [{'feedforward.' + args.model + '_model'}] keys)\nplot       {png}"
+    )
     return 0
 
 
@@ -826,7 +841,8 @@ def build_parser() -> argparse.ArgumentParser:
         default="complex-rf",
         help="complex-rf (default), differential-evolution, nelder-mead, ...",
     )
-    p.add_argument("--max-evals", type=number(1, 1_000_000, integer=True), default=3000)
+    p.add_argument("--max-evals", type=number(1, 1_000_000, integer=True), default=8000,
+                   help="simulations at most (Complex-RF stops when it converges)")  # fmt: skip
     p.add_argument("--seed", type=number(0, 2**63 - 1, integer=True), default=0)
     p.add_argument("--start", action="append", default=[], metavar="PARAM=VALUE")
     p.add_argument("--out", help="where calibration.json and calibration.png go")

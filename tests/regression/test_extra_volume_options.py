@@ -10,15 +10,20 @@ import pytest
 import twin
 
 
-def test_option_a_load_cell_feedback_trips_the_rig_supervisor(tmp_path):
-    """On the rig the unstable loop never reaches the instability monitor: the supervisor
-    takes the load off first (the spool cannot follow the oscillating command)."""
+def test_option_a_load_cell_feedback_is_stopped_with_the_supervisor_armed(tmp_path):
+    """With the supervisor armed the unstable loop is stopped before the DUT is hurt. At option
+    A's designed gain (twin.analysis.filter_study) the load-cell loop is unstable from the start
+    and grows fast enough that the instability monitor (the valve command saturating in
+    alternate directions, 209 Hz, at 48 ms) stops the run before any trip (measured); the DUT's
+    load stays below its limit either way."""
     out = twin.run("ema-option-a-loadcell", out_dir=tmp_path)
     s = out.summary
-    assert s["status"] == "tripped", s["message"]
-    first = s["trips"][0]
-    assert first["cause"] in ("valve_monitor", "force_error", "force_limit")
-    res = out.results
+    assert s["status"] in ("tripped", "diverged"), s["message"]
+    if s["status"] == "tripped":
+        assert s["trips"][0]["cause"] in ("valve_monitor", "force_error", "force_limit")
+    else:
+        assert "force loop unstable" in s["message"]
+    res = twin.load_results(tmp_path)
     assert np.max(np.abs(res["ema.dut_load"])) < s["safety"]["dut_force_limit_n"]
 
 
@@ -37,14 +42,19 @@ def test_option_a_load_cell_feedback_is_reported_unstable(tmp_path):
     assert np.all(np.isfinite(res["ema.force_meas"]))
 
 
-@pytest.mark.parametrize("name", ["ema-option-a-pressure", "ema-option-a-mix",
-                                  "ema-option-a-mix-ekf", "ema-option-b-loadcell",
-                                  "ema-option-b-mix"])  # fmt: skip
+# RMS force error / reference peak over the run after the DUT's step (measured: option A 10.1,
+# 8.2, 8.3 % at its designed gain, option B 3.3 and 5.0 %; 10 mm step at 5e5 N/m)
+TRACKING_MAX = {"ema-option-a-pressure": 0.12, "ema-option-a-mix": 0.10,
+                "ema-option-a-mix-ekf": 0.10, "ema-option-b-loadcell": 0.05,
+                "ema-option-b-mix": 0.06}  # fmt: skip
+
+
+@pytest.mark.parametrize("name", sorted(TRACKING_MAX))
 def test_stable_feedbacks_track(tmp_path, name):
     out = twin.run(name, out_dir=tmp_path)
     assert out.summary["status"] == "completed", out.summary["message"]
     m = out.summary["metrics"]
-    assert m["force_error_rms_n"] < 0.25 * m["force_ref_peak_n"]
+    assert m["force_error_rms_n"] < TRACKING_MAX[name] * m["force_ref_peak_n"]
 
 
 def _hf(x, dt, window_s=0.005):
