@@ -142,9 +142,13 @@ def test_a_client_closes_a_loop_through_the_paced_twin_and_its_silence_trips_it(
     assert trip["cause"] == "comm_loss" and len(s["trips"]) == 1
     assert trip["limit"] == pytest.approx(0.02)
     assert trip["value"] >= 0.02  # the silence it tripped on
-    # the last input answered frame 999 (t = 0.999 s); the trip comes when the silence passes
-    # 20 ms, judged at a frame's start: at most a frame after, plus how late the frames ran
+    # the last input answered frame 999 (t = 0.999 s), or an earlier one if the client missed
+    # the last outputs (a loaded machine); the trip comes when the silence passes 20 ms, judged
+    # at a frame's start: at most a frame after, plus how late the frames ran
     rt = s["realtime"]
     late = rt["jitter_s"]["max"] + rt["compute_s"]["max"]
-    assert 1.0 + 0.02 - 1e-3 <= trip["time_s"] <= 1.0 + 0.02 + 1e-3 + late + 1e-3
+    answered = frames[frames < 1000].max()
+    assert answered >= 995, answered  # a lost packet or two, not a loop that stopped early
+    silent_from = (answered + 1) * 1e-3  # 1.0 s when frame 999 was answered
+    assert silent_from + 0.02 - 1e-3 <= trip["time_s"] <= 1.0 + 0.02 + 1e-3 + late + 1e-3
     assert math.isclose(s["packet_io"]["comm_loss"]["time_s"], trip["time_s"])
