@@ -1,99 +1,72 @@
-"""Benchmark: real-time factor of a scenario and the twin's step cost over bare mj_step.
+"""Benchmark: the twin's cost per physics step against bare mj_step, its real-time factors, and
+a change measured against a reference checkout, interleaved so that a noisy machine still gives
+ratios that mean something.
 
-Usage: python scripts/bench.py [scenario ...] [--seconds S]   (--all: every shipped scenario)
+Usage: python scripts/bench.py [CASE ...] [--seconds S] [--repeats N] [--compare REF]
+       [--ways bare,kernel,...] [--json FILE]
 
-Prints, for the same MJCF with the same run-time parameters set on it (seal friction, load-cell
-stiffness, DUT lock):
-  bare     : mujoco.mj_step(m, d, n) with the hydraulic force held (MuJoCo's floor)
-  kernel   : the twin's compiled loop (controller + hydraulics + mj_step), no logging
-  logging  : the same with the logged rows streamed to results.h5 at the scenario's log rate
-  whole run: Simulation.run including the metrics and summary computed at the end
-and their ratios to bare per physics step. One core (numba, MuJoCo single-thread).
+A CASE is a scenario name with optional overrides, ``NAME[:KEY=VALUE...]``; without cases the
+issue table's: ema-locked-step (10 kHz logging), the same at 1 kHz, mission-roll-pitch. Each
+repetition measures every case in every way (bare mj_step, the compiled loop, the loop with its
+logging, the whole run, the whole run serial) in turn, and with ``--compare REF`` each
+measurement is repeated in a process running the checkout REF right after; the table gives
+medians [min-max] over the repetitions of each time and of each ratio (twin.analysis.bench).
 """
 
 from __future__ import annotations
 
 import argparse
-import tempfile
-import time
+import json
+import sys
+from dataclasses import asdict
+from pathlib import Path
 
-import mujoco
-import numpy as np
+from twin.analysis.bench import WAYS, format_table, parse_case, run_benchmark
 
-from twin.config import load_scenario
-from twin.engine.slots import N_CH
-from twin.experiments import create_experiment
+DEFAULT_CASES = ("ema-locked-step", "ema-locked-step:run.log_rate_hz=1000.0", "mission-roll-pitch")
 
 
-def main() -> None:
+def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("scenario", nargs="*", default=["ema-locked-step"])
+    ap.add_argument("cases", nargs="*", default=list(DEFAULT_CASES))
     ap.add_argument("--seconds", type=float, default=2.0, help="simulated time per measurement")
-    ap.add_argument("--all", action="store_true", help="every shipped scenario")
+    ap.add_argument("--repeats", type=int, default=5, help="repetitions (interleaved)")
+    ap.add_argument(
+        "--compare",
+        type=Path,
+        default=None,
+        metavar="REF",
+        help="a second checkout (folder holding twin/), measured alternately",
+    )
+    ap.add_argument("--ways", default=",".join(WAYS), help=f"subset of {','.join(WAYS)}")
+    ap.add_argument("--json", type=Path, default=None, help="write every measurement here")
+    ap.add_argument("--quiet", action="store_true", help="no progress lines")
     args = ap.parse_args()
-    from twin.config import list_scenarios
+    ways = tuple(w for w in args.ways.split(",") if w)
+    bad = [w for w in ways if w not in WAYS]
+    if bad or args.repeats < 1 or args.seconds <= 0:
+        print(f"bench: --ways {bad} not in {WAYS}, or --repeats < 1, or --seconds <= 0")
+        return 2
+    try:
+        cases = [parse_case(c) for c in args.cases]
+    except ValueError as e:
+        print(f"bench: {e}")
+        return 2
 
-    names = sorted(list_scenarios()) if args.all else args.scenario
-    for name in names:
-        bench_one(name, args.seconds)
+    def progress(rep, case, way, tree, r):
+        if not args.quiet:
+            what = f"{r['us']:.2f} us/step" if "us" in r else f"n/a ({r['na']})"
+            print(f"  rep {rep + 1}/{args.repeats} {tree:3s} {case.label} {way}: {what}",
+                  file=sys.stderr, flush=True)  # fmt: skip
 
-
-def bench_one(name: str, seconds: float) -> None:
-    sc = load_scenario(name, {"run.duration_s": seconds})
-
-    # bare mj_step on the twin's model (parameters applied), force held at the initial value
-    sim = create_experiment(sc)
-    m, d = sim.model, sim.data
-    n = sim.n_total
-    mujoco.mj_step(m, d, 100)
-    t0 = time.perf_counter()
-    mujoco.mj_step(m, d, n)
-    bare = (time.perf_counter() - t0) / n
-
-    # the compiled loop without logging (warm up first: JIT compile / cache load)
-    def kernel_once(nticks: int) -> float:
-        s = create_experiment(sc)
-        ref = s.references(np.arange(nticks) * s.dt)
-        ref[:, :, 0] = 5000.0
-        buf = np.zeros((2, 1 + N_CH * len(s.station_names)))
-        t = time.perf_counter()
-        s.advance(ref, nticks, buf, log_every=10**12)
-        return (time.perf_counter() - t) / nticks
-
-    if sc.kind == "stick":  # its own compiled loop: no separate kernel figure
-        kern = float("nan")
-    else:
-        kernel_once(100)
-        kern = kernel_once(n)
-
-    # full run with logging
-    with tempfile.TemporaryDirectory() as tmp:
-        create_experiment(load_scenario(name, {"run.duration_s": 0.01, "events": []})).run(tmp)
-        s = create_experiment(sc)
-        t = time.perf_counter()
-        summary = s.run(tmp).summary
-        full = (time.perf_counter() - t) / n
-        loop = summary["wall_time_s"] / n  # the stepping with logging, without post-processing
-
-    dt = sc.run.physics_dt_s
-    print(
-        f"scenario {sc.name}: {seconds:g} s simulated at dt = {dt:g} s ({n} steps), "
-        f"logging at {sc.run.log_rate_hz:g} Hz"
-    )
-    print(f"  bare mj_step : {bare * 1e6:7.2f} us/step   real-time factor {dt / bare:7.1f}")
-    print(
-        f"  twin kernel  : {kern * 1e6:7.2f} us/step   real-time factor {dt / kern:7.1f}"
-        f"   ratio to bare {kern / bare:5.2f}"
-    )
-    print(
-        f"  twin + logging: {loop * 1e6:6.2f} us/step   real-time factor {dt / loop:7.1f}"
-        f"   ratio to bare {loop / bare:5.2f}"
-    )
-    print(
-        f"  whole run     : {full * 1e6:6.2f} us/step   real-time factor {dt / full:7.1f}"
-        "   (incl. metrics and summary at the end)"
-    )
+    m = run_benchmark(cases, args.seconds, args.repeats, ways, args.compare, progress)
+    print(format_table(m))
+    if args.json is not None:
+        doc = asdict(m)
+        doc["cases"] = [c.label for c in m.cases]
+        args.json.write_text(json.dumps(doc, indent=1))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
