@@ -9,7 +9,16 @@ import pytest
 
 SCRIPTS = sorted((Path(__file__).resolve().parents[1] / "scripts").glob("*.py"))
 ARGS = {
-    "bench.py": ["--seconds", "0.2"],
+    "bench.py": [
+        "ema-locked-step",
+        "--seconds",
+        "0.05",
+        "--repeats",
+        "2",
+        "--quiet",
+        "--ways",
+        "bare,kernel,logging,run",
+    ],
     "memory_soak.py": ["--duration", "4"],
     "campaign_bench.py": ["--cases", "4", "--duration-s", "0.05"],
     "fault_table.py": ["--out", "out", "--no-baseline", "--all"],
