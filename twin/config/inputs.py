@@ -67,6 +67,13 @@ class RunParams(ParamSet):
         "has lost control; the run stops as diverged",
         gt=0.0,
     )
+    strict_consistency: bool = param(
+        False,
+        "",
+        "assumed: a physics-consistency residual beyond its bound (twin.engine.consistency) "
+        "fails the run (status failed) instead of a warning in its status line",
+        kind=bool,
+    )
 
     def _check(self) -> None:
         ratio = self.control_dt_s / self.physics_dt_s

@@ -27,16 +27,20 @@ from twin.controllers.filters import ekf_initial_state, pack_ekf
 from twin.controllers.force import pack_force_controller
 from twin.controllers.slots import N_FFS
 from twin.core.errors import ScenarioError
+from twin.engine.consistency import balance_init
 from twin.engine.kernel import Packed
-from twin.engine.layouts import DUT_TYPES, STATION_CONFIG, STATION_IDS
+from twin.engine.layouts import DUT_TYPES, FORCE_PATH_IDS, STATION_CONFIG, STATION_IDS
 from twin.engine.slots import (
     DUT_EMA,
     DUT_FMU,
     DUT_NONE,
     DUT_SHA,
+    FV_WEIGHT,
     ID_DUT_QPOS,
     ID_LC_QPOS,
     ID_ROD_QPOS,
+    N_CB,
+    N_FV,
 )
 from twin.hydraulics.circuit import (
     VALVE_HISTORY_LEN,
@@ -230,6 +234,13 @@ def build_station(
     if dut_type == DUT_SHA:
         circuit_bookkeeping(dhp[0], dhs[0], float(d.qpos[ids[0, ID_DUT_QPOS]]), 0.0, ddiag[0],
                             work)  # fmt: skip
+    # consistency residuals (twin.engine.consistency): the balances start at the initial state
+    bal = np.zeros((1, N_CB))
+    balance_init(hp[0], hs[0], diag[0], bal[0], float(d.qvel[rod_dof]))
+    dbal = np.zeros((1, N_CB))
+    if dut_type == DUT_SHA:
+        balance_init(dhp[0], dhs[0], ddiag[0], dbal[0], 0.0)
+    fi = _force_path_ids(m, prefix, lock_eq, screw_eq, dut_j, rotor_j, dut_type)
     # sensor filters start at the true values (no start-up transient)
     sens0 = np.zeros((1, N_SEN))
     sens0[0, SEN_LC] = -mech.load_cell_stiffness_n_m * d.qpos[ids[0, ID_LC_QPOS]]
@@ -275,9 +286,43 @@ def build_station(
         )[None, :].copy(),
         "svs": np.zeros((1, N_VS)),
         "flt": np.zeros((1, N_FL)),
+        "bal": bal,
+        "dbal": dbal,
+        "fi": fi,
+        "fv": _force_path_row(m, prefix),
     }
     layout = StationLayout(sc.name, dut_type, lock_eq, ratio, fit.max_error, screw_eq)
     return layout, rows
+
+
+def _force_path_ids(m, prefix, lock_eq, screw_eq, dut_j, rotor_j, dut_type) -> np.ndarray:
+    """The force path's constraints of a station (pins by their sites, lock, ball screw)."""
+    pins = []
+    for name in ("load_pin", "dut_pin"):
+        e = _id(m, _OBJ.mjOBJ_EQUALITY, prefix + name, False)
+        if e >= 0 and m.eq_objtype[e] != _OBJ.mjOBJ_SITE:
+            raise ScenarioError(f"the station model's {prefix + name!r} is not a pin between sites")
+        pins.append((int(m.eq_obj1id[e]), int(m.eq_obj2id[e])) if e >= 0 else (-1, -1))
+    (lp1, lp2), (dp1, dp2) = pins
+    screw = screw_eq if dut_type != DUT_FMU else -1  # an FMU DUT disconnects the screw
+    ids = SimpleNamespace(
+        lp_s1=lp1, lp_s2=lp2, dp_s1=dp1, dp_s2=dp2,
+        lock_eq=lock_eq, lock_q=int(m.jnt_qposadr[dut_j]) if lock_eq >= 0 else -1,
+        screw_eq=screw, screw_y=int(m.jnt_qposadr[dut_j]) if screw >= 0 else -1,
+        screw_x=int(m.jnt_qposadr[rotor_j]) if screw >= 0 else -1,
+    )  # fmt: skip
+    return FORCE_PATH_IDS.pack(ids)[None, :].copy()
+
+
+def _force_path_row(m: mujoco.MjModel, prefix: str) -> np.ndarray:
+    """The force-path accumulators, with the weight [N] of the station's moving bodies (those
+    named with its prefix; every body of a station's own model)."""
+    fv = np.zeros((1, N_FV))
+    g = float(np.linalg.norm(m.opt.gravity))
+    names = (mujoco.mj_id2name(m, _OBJ.mjOBJ_BODY, b) or "" for b in range(1, m.nbody))
+    mass = sum(float(m.body_mass[b]) for b, n in enumerate(names, start=1) if n.startswith(prefix))
+    fv[0, FV_WEIGHT] = mass * g
+    return fv
 
 
 def stack_stations(rows: list[dict[str, np.ndarray]], events: np.ndarray | None = None) -> Packed:
@@ -286,7 +331,7 @@ def stack_stations(rows: list[dict[str, np.ndarray]], events: np.ndarray | None 
     fields = {k: np.ascontiguousarray(np.concatenate([r[k] for r in rows])) for k in rows[0]}
     ev = np.zeros((0, N_EV)) if events is None else np.ascontiguousarray(events, dtype=float)
     return Packed(**fields, work=np.zeros(N_HW), ev=ev, evs=np.zeros(N_EVC, dtype=np.int64),
-                  trips=np.zeros((MAX_LOG, N_TL)))  # fmt: skip
+                  trips=np.zeros((MAX_LOG, N_TL)), cwork=np.zeros(16))  # fmt: skip
 
 
 def station_events(sc: Scenario) -> np.ndarray:

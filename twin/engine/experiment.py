@@ -64,6 +64,7 @@ class Experiment:
     replay_model: str = ""
     replay_every: int = 1
     compression: str = "none"
+    strict_consistency: bool = False  # run.strict_consistency: a residual beyond bound fails
     trip_station: str = ""  # the station named in the trip log's own notes (log full)
     hooks: tuple = ()
 
@@ -129,4 +130,10 @@ class Experiment:
 
     def metrics(self, results: Any) -> dict[str, Any]:
         """The metrics of a completed (or tripped, up to the trip) run."""
+        return {}
+
+    def consistency(self) -> dict[str, dict[str, dict[str, Any]]]:
+        """The residuals the compiled loop accumulated, against their bounds: per station, per
+        part (``load_circuit``, ``force_path``, ...), per check ``{value, bound, ok, what}``
+        (:mod:`twin.engine.consistency`)."""
         return {}

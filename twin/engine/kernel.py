@@ -39,6 +39,7 @@ from twin.controllers.slots import (
     FFS_UFF,
 )
 from twin.core.jit import njit
+from twin.engine.consistency import balance_step, force_path_step
 from twin.engine.slots import (
     DUT_EMA,
     DUT_FMU,
@@ -139,6 +140,11 @@ class Packed(NamedTuple):
     ev: np.ndarray  # event schedule (n_events, N_EV), sorted by tick
     evs: np.ndarray  # event state: next event, trip-log entries (int64)
     trips: np.ndarray  # trip log (MAX_LOG, N_TL)
+    bal: np.ndarray  # load circuit oil-mass and power balance (ns, N_CB)
+    dbal: np.ndarray  # SHA circuit oil-mass and power balance (ns, N_CB)
+    fi: np.ndarray  # force-path constraint addresses (ns, N_FI) int64
+    fv: np.ndarray  # largest force-path constraint violations (ns, N_FV)
+    cwork: np.ndarray  # scratch of the balances
 
 
 @njit
@@ -241,13 +247,15 @@ def _supervise(pk, i, k, qpos, qvel, dt, dtc):
 
 @njit
 def run_ticks(step, m_addr, d_addr, qpos, qvel, ctrl, pk, ref, k0, n_ticks, log_every, log_buf,
-              dt, ctrl_every, qlog):  # fmt: skip
+              dt, ctrl_every, qlog, site_xpos, eq_active, eq_data, qpos0):  # fmt: skip
     """Run ``n_ticks`` physics steps from step ``k0``; controllers act every ``ctrl_every``
     steps (their commands are held in between).
 
     ``ref`` (n_ticks, stations, N_RF): the per-step inputs of each station (RF_* slots: force
     reference profile [N] or open-loop valve command [1], DUT position command [m], and
-    unit-variance noise samples of the four sensors).
+    unit-variance noise samples of the four sensors). ``site_xpos``, ``eq_active``,
+    ``eq_data`` and ``qpos0`` are MuJoCo's arrays the force-path residuals read
+    (:mod:`twin.engine.consistency`).
 
     Returns
     -------
@@ -305,6 +313,10 @@ def run_ticks(step, m_addr, d_addr, qpos, qvel, ctrl, pk, ref, k0, n_ticks, log_
             code = circuit_step(pk.hp[i], pk.hs[i], pk.bufs[i], k, x, v, pk.diag[i], work)
             if code != 0:
                 return code, j + 1, rows, i, 0
+            # consistency residuals: read-only bookkeeping of the step just taken
+            balance_step(pk.hp[i], pk.hs[i], pk.diag[i], pk.bal[i], v, dt, pk.cwork)
+            force_path_step(pk.fi[i], pk.fv[i], site_xpos, eq_active, eq_data, qpos, qpos0,
+                            -pk.sp[i, SC_LC_K] * qpos[ids[ID_LC_QPOS]], pk.cwork)  # fmt: skip
             if int(pk.sp[i, SC_DUT_TYPE]) == DUT_SHA:
                 xd = qpos[ids[ID_DUT_QPOS]]
                 vd = qvel[ids[ID_DUT_DOF]]
@@ -312,4 +324,5 @@ def run_ticks(step, m_addr, d_addr, qpos, qvel, ctrl, pk, ref, k0, n_ticks, log_
                                     work)  # fmt: skip
                 if code != 0:
                     return code, j + 1, rows, i, 1
+                balance_step(pk.dhp[i], pk.dhs[i], pk.ddiag[i], pk.dbal[i], vd, dt, pk.cwork)
     return 0, n_ticks, rows, -1, 0

@@ -206,3 +206,64 @@ STICK_CHANNELS = Channels(
     args="r, th, th_m, w, st, force, f_m, i, row, qfrc_con, dof, strib, flight, cause, th_enc",
     offset="1",
 )  # fmt: skip
+
+# ---- consistency residuals (twin.engine.consistency) ----------------------------------------
+CONTROL_VOLUMES = Codes("control volume of the oil-mass balance", "CV",
+                        ("a", "b", "container_a", "container_b"))  # fmt: skip
+
+CIRCUIT_BALANCE = Layout("oil-mass and power balance accumulators of a circuit", "CB", (
+    slot("started", "1", "1 once the first step has been booked"),
+    slot("m_prev", "kg", "oil mass of each control volume after the last step (CV_*)", size=4),
+    slot("p_prev", "Pa", "pressure of each control volume after the last step", size=4),
+    slot("q_prev", "kg/s", "booked net mass inflow of each control volume, last step", size=4),
+    slot("void_prev", "m^3", "void (gas/vapour) volume of chambers A and B after the last step",
+         size=2),
+    slot("qh_prev", "m^3/s", "hose flows A and B after the last step (their inertance stores "
+         "energy)", size=2),
+    slot("res", "kg", "stored mass change minus booked inflow, accumulated", size=4),
+    slot("res_max", "kg", "largest |res| so far", size=4),
+    slot("exch", "kg", "oil exchanged: sum of |booked inflow| dt", size=4),
+    slot("bound", "kg", "first-order quadrature bound: sum of dt |change of booked inflow| "
+         "plus round-off", size=4),
+    slot("e_res", "J", "stored-energy change minus booked net power, accumulated"),
+    slot("e_in", "J", "hydraulic energy delivered: sum of |power in| dt"),
+    slot("e_bound", "J", "first-order quadrature bound of the power balance"),
+    slot("net_prev", "W", "booked net power into storage (in - mechanical - losses), last step"),
+    slot("loss_min", "W", "smallest loss rate booked (must be >= 0)"),
+))  # fmt: skip
+
+FORCE_PATH_IDS = Layout("force-path constraints of a station", "FI", (
+    slot("lp_s1", "1", "load pin: rod-eye site (-1 none)", lambda c: c.lp_s1),
+    slot("lp_s2", "1", "load pin: arm site", lambda c: c.lp_s2),
+    slot("dp_s1", "1", "DUT pin: rod-eye site (-1 none)", lambda c: c.dp_s1),
+    slot("dp_s2", "1", "DUT pin: arm site", lambda c: c.dp_s2),
+    slot("lock_eq", "1", "DUT lock equality (-1 none)", lambda c: c.lock_eq),
+    slot("lock_q", "1", "DUT slide qpos address of the lock", lambda c: c.lock_q),
+    slot("screw_eq", "1", "EMA ball-screw equality (-1 none)", lambda c: c.screw_eq),
+    slot("screw_y", "1", "ball screw: slide qpos address", lambda c: c.screw_y),
+    slot("screw_x", "1", "ball screw: rotor qpos address", lambda c: c.screw_x),
+), dtype="int64")  # fmt: skip
+
+FORCE_PATH = Layout("largest constraint violations of the force path", "FV", (
+    slot("load_pin", "m", "load pin: largest distance between its two sites"),
+    slot("dut_pin", "m", "DUT pin: largest distance between its two sites"),
+    slot("lock", "m", "DUT lock: largest slide displacement from its target (while active)"),
+    slot("screw", "m", "ball screw: largest slide error against lead x rotor angle"),
+    slot("f_lc", "N", "largest load-cell force magnitude (the force through the path)"),
+    slot("weight", "N", "weight of the station's moving bodies (0 with gravity off; set at build)"),
+))  # fmt: skip
+
+STICK_BALANCE = Layout("control-loader energy balance accumulators", "SB", (
+    slot("started", "1", "1 once the first step has been booked"),
+    slot("w_prev", "rad/s", "stick rate before the last step"),
+    slot("ke_prev", "J", "kinetic energy before the last step"),
+    slot("res", "J", "kinetic-energy change minus the work of all torques, accumulated"),
+    slot("res_max", "J", "largest |res| so far"),
+    slot("work_in", "J", "sum of |work of the motor and the pilot|"),
+    slot("bound", "J", "first-order bound of the kinetic-energy balance"),
+    slot("p_prev", "W", "power of all torques of the last step"),
+    slot("dissipated", "J", "energy taken by the passive feel's dissipative elements "
+         "(Stribeck, damping, friction and stops)"),
+    slot("d_bound", "J", "first-order bound of the dissipated energy"),
+    slot("pd_prev", "W", "dissipative power of the last step"),
+))  # fmt: skip

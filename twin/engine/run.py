@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import datetime as _dt
 import errno
+import json
 import time as _time
 import traceback
 from collections.abc import Callable
@@ -25,6 +26,7 @@ import numpy as np
 
 from twin.core.errors import TwinError
 from twin.core.signals import deferred_signals, interrupt_on_signals
+from twin.engine.consistency import consistency_summary
 from twin.engine.experiment import Experiment
 from twin.engine.hooks import frame_chunk
 from twin.io.h5open import LIBVER
@@ -278,6 +280,16 @@ class Run:
         tripped = self.trip_log.trips
         if status == "completed" and tripped:
             status, message = "tripped", exp.trip_message(tripped)
+        report = exp.consistency()
+        consistency = consistency_summary(report, exp.strict_consistency) if report else None
+        if consistency is not None and not consistency["ok"] and status in ("completed", "tripped"):
+            first = consistency["failed"][0]
+            more = len(consistency["failed"]) - 1
+            what = first + (f" (and {more} more)" if more else "")
+            if exp.strict_consistency:
+                status, message = "failed", f"consistency check failed: {what}"
+            else:
+                message = (f"{message}; " if message else "") + f"consistency warning: {what}"
         wall = _time.perf_counter() - wall0
         summary: dict[str, Any] = {
             "scenario": sc.name,
@@ -292,9 +304,11 @@ class Run:
             "real_time_factor": t_reached / wall if wall > 0 else float("nan"),
             "metrics": {},
             "trips": self.trip_log.entries,
+            **({"consistency": consistency} if consistency is not None else {}),
             "versions": versions(),
             "results_format_version": FORMAT_VERSION,
             "scenario_parameters": sc.to_dict(),
+            "scenario_source": sc.source,
             "files": files,
         }
         readable = (out / "results.h5").exists()
@@ -302,6 +316,9 @@ class Run:
             try:
                 summary.update(exp.summary_extras(load_results(out, lazy=True)))
                 self.trip_log.store(out / "results.h5", status)  # the file is self-contained
+                if consistency is not None:
+                    with h5py.File(out / "results.h5", "a", libver=LIBVER) as f:
+                        f.attrs["consistency"] = json.dumps(consistency)
             except (OSError, TwinError) as e:
                 summary["results_error"] = str(e).splitlines()[0]
                 readable = False

@@ -238,6 +238,66 @@ STICK_CHANNELS = (
     ('theta_encoder', 'rad', 'motor encoder angle through the gear ratio'),
 )
 
+# control volume of the oil-mass balance codes (CV_*)
+CV_A = 0  # a
+CV_B = 1  # b
+CV_CONTAINER_A = 2  # container_a
+CV_CONTAINER_B = 3  # container_b
+N_CV = 4  # number of control volume of the oil-mass balance codes
+
+# oil-mass and power balance accumulators of a circuit (CB_*)
+CB_STARTED = 0  # 1 once the first step has been booked
+CB_M_PREV = 1  # kg: oil mass of each control volume after the last step (CV_*) [4]
+CB_P_PREV = 5  # Pa: pressure of each control volume after the last step [4]
+CB_Q_PREV = 9  # kg/s: booked net mass inflow of each control volume, last step [4]
+CB_VOID_PREV = 13  # m^3: void (gas/vapour) volume of chambers A and B after the last step [2]
+CB_QH_PREV = 15  # m^3/s: hose flows A and B after the last step (their inertance stores energy) [2]
+CB_RES = 17  # kg: stored mass change minus booked inflow, accumulated [4]
+CB_RES_MAX = 21  # kg: largest |res| so far [4]
+CB_EXCH = 25  # kg: oil exchanged: sum of |booked inflow| dt [4]
+CB_BOUND = 29  # kg: first-order quadrature bound: sum of dt |change of booked inflow| plus round-off [4]
+CB_E_RES = 33  # J: stored-energy change minus booked net power, accumulated
+CB_E_IN = 34  # J: hydraulic energy delivered: sum of |power in| dt
+CB_E_BOUND = 35  # J: first-order quadrature bound of the power balance
+CB_NET_PREV = 36  # W: booked net power into storage (in - mechanical - losses), last step
+CB_LOSS_MIN = 37  # W: smallest loss rate booked (must be >= 0)
+N_CB = 38  # length of the oil-mass and power balance accumulators of a circuit row
+
+# force-path constraints of a station (FI_*)
+FI_LP_S1 = 0  # load pin: rod-eye site (-1 none)
+FI_LP_S2 = 1  # load pin: arm site
+FI_DP_S1 = 2  # DUT pin: rod-eye site (-1 none)
+FI_DP_S2 = 3  # DUT pin: arm site
+FI_LOCK_EQ = 4  # DUT lock equality (-1 none)
+FI_LOCK_Q = 5  # DUT slide qpos address of the lock
+FI_SCREW_EQ = 6  # EMA ball-screw equality (-1 none)
+FI_SCREW_Y = 7  # ball screw: slide qpos address
+FI_SCREW_X = 8  # ball screw: rotor qpos address
+N_FI = 9  # length of the force-path constraints of a station row
+
+# largest constraint violations of the force path (FV_*)
+FV_LOAD_PIN = 0  # m: load pin: largest distance between its two sites
+FV_DUT_PIN = 1  # m: DUT pin: largest distance between its two sites
+FV_LOCK = 2  # m: DUT lock: largest slide displacement from its target (while active)
+FV_SCREW = 3  # m: ball screw: largest slide error against lead x rotor angle
+FV_F_LC = 4  # N: largest load-cell force magnitude (the force through the path)
+FV_WEIGHT = 5  # N: weight of the station's moving bodies (0 with gravity off; set at build)
+N_FV = 6  # length of the largest constraint violations of the force path row
+
+# control-loader energy balance accumulators (SB_*)
+SB_STARTED = 0  # 1 once the first step has been booked
+SB_W_PREV = 1  # rad/s: stick rate before the last step
+SB_KE_PREV = 2  # J: kinetic energy before the last step
+SB_RES = 3  # J: kinetic-energy change minus the work of all torques, accumulated
+SB_RES_MAX = 4  # J: largest |res| so far
+SB_WORK_IN = 5  # J: sum of |work of the motor and the pilot|
+SB_BOUND = 6  # J: first-order bound of the kinetic-energy balance
+SB_P_PREV = 7  # W: power of all torques of the last step
+SB_DISSIPATED = 8  # J: energy taken by the passive feel's dissipative elements (Stribeck, damping, friction and stops)
+SB_D_BOUND = 9  # J: first-order bound of the dissipated energy
+SB_PD_PREV = 10  # W: dissipative power of the last step
+N_SB = 11  # length of the control-loader energy balance accumulators row
+
 
 @njit
 def write_station_row(pk, i, r, qpos, qvel, x_cmd):

@@ -28,6 +28,7 @@ from twin.controllers.slots import (
     DIS_XI,
 )
 from twin.core.jit import njit
+from twin.engine.consistency import stick_balance_step
 from twin.engine.slots import (
     SID_DOF,
     SID_MOTOR,
@@ -62,10 +63,15 @@ __all__ = ["stick_ticks"]
 @njit
 def stick_ticks(step, m_addr, d_addr, qpos, qvel, ctrl, qfrc, qfrc_con, ids, row, st, sen,
                 table, force, noise, i_open, qbar, alpha_t, dt, k0, n, log_every, log,
-                flight, vp, svs, flt, ev, evs, trips):  # fmt: skip
+                flight, vp, svs, flt, ev, evs, trips, qfrc_act, qfrc_passive, qfrc_bias, inertia,
+                damping, sb):  # fmt: skip
     """Run ``n`` steps from step ``k0``: ``force`` [N] the pilot's force, ``noise`` (n, 2) the
     unit noise samples of the grip force and the LVDT, ``i_open`` [A] the open-loop current,
     ``qbar`` [Pa] and ``alpha_t`` [rad] held from the last flight frame.
+
+    ``qfrc_act``, ``qfrc_passive``, ``qfrc_bias`` are MuJoCo's generalised forces, ``inertia``
+    [kg m^2] and ``damping`` [N m s/rad] the axis's, ``sb`` the energy-balance accumulators
+    (:mod:`twin.engine.consistency`).
 
     Returns (status, steps done, rows logged): 0 ok, 1 MuJoCo state non-finite, 2 a non-finite
     reading reached the controller (supervisor off).
@@ -122,4 +128,11 @@ def stick_ticks(step, m_addr, d_addr, qpos, qvel, ctrl, qfrc, qfrc_con, ids, row
         step(m_addr, d_addr)
         if not (math.isfinite(qpos[q]) and math.isfinite(qvel[dof])):
             return 1, j + 1, rows
+        # energy balance of the step just taken: the forces MuJoCo computed at its start, the
+        # damping at the step's end velocity (implicitfast integrates it implicitly)
+        d_impl = -damping * (qvel[dof] - w)
+        tau_diss = qfrc_passive[dof] + d_impl + qfrc_con[dof] - strib
+        tau = (qfrc_act[dof] + qfrc[dof] + qfrc_passive[dof] + d_impl + qfrc_con[dof]
+               - qfrc_bias[dof])  # fmt: skip
+        stick_balance_step(sb, qvel[dof], inertia, tau, qfrc_act[dof], tau_diss, dt)
     return 0, n, rows

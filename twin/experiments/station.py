@@ -18,6 +18,7 @@ import numpy as np
 from twin.config.scenario import Scenario
 from twin.core.errors import ScenarioError
 from twin.engine.build import build_station, stack_stations, station_events
+from twin.engine.consistency import circuit_report, force_path_report
 from twin.engine.experiment import ChunkResult, Experiment
 from twin.engine.kernel import run_ticks
 from twin.engine.mujoco_step import mj_step_pointer
@@ -26,6 +27,7 @@ from twin.engine.slots import (
     CH_FORCE_REF,
     CH_SAFETY_CAUSE,
     CH_VALVE_CMD,
+    DUT_SHA,
     ID_DUT_QPOS,
     ID_ROD_DOF,
     ID_ROD_QPOS,
@@ -34,11 +36,13 @@ from twin.engine.slots import (
     RF_DUT_CMD,
     RF_FORCE,
     RF_NOISE,
+    SC_LC_K,
+    SC_R,
     SC_REF_GAIN,
     STATION_CHANNELS,
 )
 from twin.experiments import metrics
-from twin.hydraulics.slots import HS_PA, HS_PB, HS_PS
+from twin.hydraulics.slots import HP_XMODEL, HS_PA, HS_PB, HS_PS
 from twin.mjcf import load_model
 from twin.safety.event_kinds import SENSOR_NAMES
 from twin.safety.layouts import EVENT_KINDS
@@ -163,6 +167,7 @@ class AirLoadExperiment(Experiment):
         self.replay_every = max(1, round(run.log_rate_hz / rate))
         self.force_error_limit_n = run.force_error_limit_n
         self.compression = run.compression
+        self.strict_consistency = run.strict_consistency
         # reported against in the summary (not a trip level: that is safety.dut_force_trip_n)
         self.dut_force_limit_n = np.array([st.safety.dut_force_limit_n for st in sc.stations])
         self.n_total = self.total_steps()
@@ -321,7 +326,7 @@ class AirLoadExperiment(Experiment):
         code, done, rows, bad, which = run_ticks(
             mj_step_pointer(), m._address, d._address, d.qpos, d.qvel, d.ctrl, self.pk, ref,
             self.k if k0 is None else k0, n, self.log_every if log_every is None else log_every,
-            log_buf, self.dt, self.ctrl_every, qlog,
+            log_buf, self.dt, self.ctrl_every, qlog, d.site_xpos, d.eq_active, m.eq_data, m.qpos0,
         )  # fmt: skip
         self._which, self._bad = which, bad
         return code, done, rows, bad
@@ -479,6 +484,22 @@ class AirLoadExperiment(Experiment):
         if len(set(limits.values())) > 1:
             out["dut_force_limit_per_station_n"] = limits
         return {"safety": out}
+
+    def consistency(self) -> dict[str, dict[str, dict[str, Any]]]:
+        """Per station: the load circuit's oil-mass and power balances (and the SHA's), and the
+        force path's largest constraint violations, against their bounds."""
+        pk = self.pk
+        out = {}
+        for i, st in enumerate(self.station_names):
+            parts = {"load_circuit": circuit_report(pk.bal[i], pk.hp[i, HP_XMODEL] > 0.5)}
+            if self.layouts[i].dut_type == DUT_SHA:
+                parts["dut_circuit"] = circuit_report(pk.dbal[i], pk.dhp[i, HP_XMODEL] > 0.5)
+            path = force_path_report(pk.fv[i], pk.fi[i], float(pk.sp[i, SC_LC_K]),
+                                     float(pk.sp[i, SC_R]))  # fmt: skip
+            if path:
+                parts["force_path"] = path
+            out[st] = parts
+        return out
 
     def run(self, out_dir: Any, view: Any = None, overwrite: bool = False):
         """Run this experiment with the engine (:class:`twin.engine.run.Run`) into

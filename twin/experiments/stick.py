@@ -27,10 +27,12 @@ from twin.controllers.loader import (
 )
 from twin.controllers.slots import DI_KTN, DIS_TD
 from twin.core.errors import TwinError
+from twin.engine.consistency import stick_report
 from twin.engine.experiment import ChunkResult, Experiment
 from twin.engine.layouts import STICK_IDS, STICK_SENSORS
 from twin.engine.mujoco_step import mj_step_pointer
 from twin.engine.slots import (
+    N_SB,
     N_SFL,
     N_SLS,
     SCH_THETA,
@@ -134,8 +136,10 @@ class StickExperiment(Experiment):
         self.ev = pack_loader_events(sc.events, self.dt, ls, stick.current_limit_a)
         self.evs = np.zeros(N_EVC, dtype=np.int64)
         self.trips = np.zeros((MAX_LOG, N_LTL))
+        self.sb = np.zeros(N_SB)  # energy balance (twin.engine.consistency)
         self.n_total = round(sc.run.duration_s / self.dt)
         self.compression = sc.run.compression
+        self.strict_consistency = sc.run.strict_consistency
         # the replay (replay.h5): the stick's one coordinate, which each logged row holds
         if m.nq != 1:
             raise TwinError(f"stick model: {m.nq} coordinates, the replay records one")
@@ -194,6 +198,8 @@ class StickExperiment(Experiment):
             d.qfrc_constraint, self.ids, self.row, self.st, self.sen, self.table, force, noise,
             i_open, self.qbar, self.alpha_t, self.dt, self.k, n, self.log_every, log_buf,
             self.flight, self.vp, self.svs, self.flt, self.ev, self.evs, self.trips,
+            d.qfrc_actuator, d.qfrc_passive, d.qfrc_bias, self.j_plant,
+            float(m.dof_damping[self.dof]), self.sb,
         )  # fmt: skip
 
     def prepare(self, log_buf: np.ndarray) -> None:
@@ -252,6 +258,11 @@ class StickExperiment(Experiment):
             + (f" ({first['sensor']})" if first["sensor"] else "")
             + f", stick angle {first['stick_angle_rad']:.3g} rad"
         )
+
+    def consistency(self) -> dict[str, dict[str, dict[str, Any]]]:
+        """The stick axis's kinetic-energy balance and the passive feel's dissipation against
+        their bounds."""
+        return {self.station.name: {"stick_axis": stick_report(self.sb)}}
 
     def summary_extras(self, res: Any) -> dict[str, Any]:
         th = np.asarray(res[f"{self.station.name}.theta"])
