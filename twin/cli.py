@@ -4,6 +4,8 @@ Every command ends with one line and an exit code on bad input or failure, never
 
 ====  ==========================================================================================
 0     done (a run completed)
+1     a check failed (``twin check``: a consistency residual beyond its bound, or a metric that
+      changed beyond its bound at half the physics step)
 2     bad input: an option, a scenario, a file or a directory that cannot be used
 3     a run diverged (it keeps its results and says what went unstable and when)
 4     a run tripped the rig supervisor
@@ -38,6 +40,7 @@ __all__ = ["build_parser", "format_summary", "main"]
 log = logging.getLogger("twin")
 
 EXIT_USAGE, EXIT_DIVERGED, EXIT_TRIPPED, EXIT_FAILED, EXIT_INTERNAL = 2, 3, 4, 5, 70
+EXIT_CHECK = 1
 EXIT_SIGNAL = {"SIGINT": 130, "SIGTERM": 143}
 
 
@@ -377,6 +380,47 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if code:
         print(f"{summ['status']}: {summ['message']}", file=sys.stderr)
     return code
+
+
+def _cmd_check(args: argparse.Namespace) -> int:
+    from twin.testing.checks import (
+        consistency_of,
+        convergence,
+        format_checks,
+        rerun_overrides,
+        summary_of,
+    )
+
+    path = _run_dir(args.dir)
+    summ = summary_of(path)
+    cons = consistency_of(summ)
+    _out(f"run        {path}: {summ.get('status', '?')} run of {summ.get('scenario', '?')}")
+    _out("\n".join(format_checks(cons)))
+    failed = [str(x) for x in cons.get("failed", [])]
+    if args.convergence:
+        if summ.get("status") not in ("completed", "tripped"):
+            raise TwinError(f"{path}: a {summ.get('status')} run: --convergence needs a "
+                            "completed (or tripped) run to compare with")  # fmt: skip
+        source, over = rerun_overrides(summ)
+        _out(f"\nconvergence: rerunning {source} at half the physics step (control rate held)")
+        rep = convergence(source, over, rtol=args.rtol, atol=args.atol, base=summ,
+                          metrics=args.metric)  # fmt: skip
+        _out(f"{'metric':<40} {'at dt':>12} {'at dt/2':>12} {'change':>10} {'bound':>10}  ok")
+        for c in rep["changes"]:
+            _out(
+                f"{c['metric']:<40} {c['value']:>12.6g} {c['value_half_step']:>12.6g} "
+                f"{c['change']:>10.3g} {c['bound']:>10.3g}  {'yes' if c['ok'] else 'NO'}"
+            )
+            if not c["ok"]:
+                failed.append(f"metric {c['metric']} changed by {c['change']:.3g} at half the "
+                              f"physics step, beyond its bound {c['bound']:.3g} (rtol "
+                              f"{args.rtol:g}, atol {args.atol:g})")  # fmt: skip
+    if failed:
+        more = f" (and {len(failed) - 1} more)" if len(failed) > 1 else ""
+        print(f"check failed: {failed[0]}{more}", file=sys.stderr)
+        return EXIT_CHECK
+    _out("\nall checks hold")
+    return 0
 
 
 def _cmd_repair(args: argparse.Namespace) -> int:
@@ -784,6 +828,32 @@ def build_parser() -> argparse.ArgumentParser:
                    "(realtime.io; without a value udp://127.0.0.1:5005; udp://PORT is "
                    "loopback; any other address must be named)")  # fmt: skip
     p.set_defaults(func=_cmd_run)
+    p = sub.add_parser("check", help="a run's physics-consistency residuals against their "
+                       "bounds; --convergence: its metrics at half the physics step")  # fmt: skip
+    p.add_argument("dir", help="results directory of a finished run")
+    p.add_argument("--convergence", action="store_true",
+                   help="rerun the scenario at half the physics step (control rate held) and "
+                   "bound each metric's change")  # fmt: skip
+    p.add_argument(
+        "--rtol",
+        type=number(0.0, 1.0),
+        default=0.02,
+        help="bound of a metric's change relative to its magnitude (default 0.02)",
+    )
+    p.add_argument(
+        "--atol",
+        type=number(0.0, 1e12),
+        default=0.0,
+        help="absolute part of that bound, in the metric's unit (default 0)",
+    )
+    p.add_argument(
+        "--metric",
+        action="append",
+        metavar="PATH",
+        help="compare only this metric (dotted path into the summary's metrics, e.g. "
+        "steps.0.rise_time_s; a prefix selects all below it; repeatable)",
+    )
+    p.set_defaults(func=_cmd_check)
     p = sub.add_parser("repair", help="make a killed run's HDF5 files open in every tool")
     p.add_argument("dir", help="results directory of a killed run")
     p.set_defaults(func=_cmd_repair)

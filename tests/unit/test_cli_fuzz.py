@@ -405,6 +405,14 @@ def _argv(draw, sub: str, ws: Path, cwd: Path) -> list[str]:
         return ["run", sc, *_set_args(draw, sc), *extra, *out, "--set", "run.duration_s=0.02"]
     if sub == "repair":
         return ["repair", _run_dir(draw, ws, cwd)]
+    if sub == "check":
+        argv = ["check", _run_dir(draw, ws, cwd)]
+        if draw(st.booleans()):
+            argv.append("--convergence")
+        for opt in ("--rtol", "--atol"):
+            if draw(st.booleans()):
+                argv += [opt, draw(st.sampled_from(NUMBERS))]
+        return argv
     if sub == "replay":
         argv = ["replay", _run_dir(draw, ws, cwd)]
         for opt in ("--width", "--height", "--fps", "--slowdown"):
@@ -525,6 +533,7 @@ SUBCOMMANDS = [
     "show",
     "run",
     "repair",
+    "check",
     "replay",
     "calibrate",
     "analyze-linear",
@@ -582,7 +591,8 @@ def test_every_subcommand_answers_with_an_exit_code_and_one_line(sub, workspace,
         code, out, err = _invoke(argv, cwd)
         shown = f"twin {' '.join(a[:80] for a in argv)}\n--- exit {code}\n{out[-2000:]}\n{err}"
         assert "Traceback" not in out + err, shown
-        assert code in OK_CODES, shown
+        # twin check answers 1 for a check that fails (a run of the workspace may be broken)
+        assert code in OK_CODES | ({1} if sub == "check" else set()), shown
         if code != 0:
             assert len(err.strip().splitlines()) == 1, shown
         rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024

@@ -2,7 +2,8 @@
 goes to the same package or to a lower layer, and the module graph has no cycle.
 
     core <- physics (hydraulics < actuators < sensors < controllers < safety; flight, mjcf, io)
-         <- config <- engine <- experiments <- cosim <- api <- analysis, campaign, viz, cli
+         <- config <- engine <- experiments <- cosim <- api <- analysis, testing, campaign, viz,
+         cli
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ LAYERS: dict[str, float] = {
     "twin.experiments": 4,
     "twin.cosim": 4.3,  # co-simulation: FMUs, pacing, packet I/O over the experiments
     "twin.analysis": 5,
+    "twin.testing": 5.05,  # checks for users' tests (and the pytest plugin) beside analysis
     "twin.campaign": 5.1,
     "twin.viz": 5.2,
     "twin.api": 4.5,  # run(): config + engine + experiments, below what uses it
