@@ -19,6 +19,16 @@ ARGS = {
     "udp_station_client.py": ["--demo", "0.6", "--out", "out"],
     "realtime_jitter.py": ["--seconds", "0.3", "--out", "out"],
     "fmu_dut_bench.py": ["--duration-s", "0.02"],
+    "consistency_cost.py": [
+        "--repeats",
+        "1",
+        "--scenario",
+        "ema-locked-step",
+        "--set",
+        "run.duration_s=0.02",
+        "--out",
+        "out",
+    ],
 }
 
 

@@ -5,7 +5,13 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-__all__ = ["DUT_STEP_CASES", "dut_step_table", "format_table", "results_write_cost"]
+__all__ = [
+    "DUT_STEP_CASES",
+    "dut_step_table",
+    "format_table",
+    "results_write_cost",
+    "tree_wall_times",
+]
 
 #: [AL] 5.2 Figures 12b and 14: the DUT-step comparison, each with and without feed-forward.
 DUT_STEP_CASES: tuple[tuple[str, str, dict[str, Any]], ...] = (
@@ -116,3 +122,37 @@ def results_write_cost(run_dir: str | Path, out_dir: str | Path, repeats: int = 
         "size_bytes": sizes[label],
         "time_ratio": float(np.median(times[label])) / base_t, "size_ratio": sizes[label] / base_b,
     } for label, _, _ in WRITE_VARIANTS]  # fmt: skip
+
+
+def tree_wall_times(trees: dict[str, str | Path], scenario: str, overrides: list[str],
+                    repeats: int, out_dir: str | Path) -> dict[str, list[float]]:  # fmt: skip
+    """The stepping wall time [s] (``summary.json``'s ``wall_time_s``: the chunks of the
+    compiled loop and the logging, after the loop is loaded) of ``scenario`` run with each
+    source tree of ``trees`` (label -> a checkout of the twin, put first on ``PYTHONPATH``),
+    the trees alternated within each repeat and their order reversed every other repeat, so
+    that the ratios hold on a shared machine. Each tree's compiled loop is loaded (or compiled)
+    by a run before the timed ones."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    out = Path(out_dir)
+    walls: dict[str, list[float]] = {k: [] for k in trees}
+    labels = list(trees)
+    sets = [a for o in overrides for a in ("--set", o)]
+
+    def one(label: str, tag: str) -> float:
+        d = out / f"{label}-{tag}"
+        env = dict(os.environ, PYTHONPATH=str(Path(trees[label]).resolve()))
+        argv = [sys.executable, "-m", "twin", "-q", "run", scenario, "--out", str(d),
+                "--overwrite", *sets]  # fmt: skip
+        subprocess.run(argv, env=env, check=True, capture_output=True)
+        return float(json.loads((d / "summary.json").read_text())["wall_time_s"])
+
+    for label in labels:
+        one(label, "warm")
+    for rep in range(repeats):
+        for label in labels if rep % 2 == 0 else labels[::-1]:
+            walls[label].append(one(label, str(rep)))
+    return walls
