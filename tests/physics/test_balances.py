@@ -1,18 +1,20 @@
 """Conservation over a moving-piston run (SPEC 4): chamber oil mass and hydraulic power.
 
 Scenario ``cylinder-open-loop``: the load cylinder alone, rod free (seal friction on), valve
-driven open loop with a 3 % sine at 2 Hz, every step logged. The balances are recomputed from
-the recorded channels (pressures, volumes, flows, rod velocity), not from kernel internals.
+driven open loop with a 3 % sine at 2 Hz, every step logged. The balances are the residuals
+the compiled loop accumulates (twin/engine/consistency.py), read through twin.testing's helpers;
+tests/physics/test_consistency.py checks the oil-mass residual against the one recomputed from
+the recorded channels (pressures, volumes, flows).
 """
 
 import numpy as np
 import pytest
 
-from twin.hydraulics.circuit import CircuitParams
-from twin.hydraulics.oil import oil_density
+from twin.testing import assert_mass_balance, assert_power_balance
+from twin.testing.checks import consistency_of
 
 MASS_TOL = 1e-6  # relative to the oil mass exchanged; measured 2e-9 (0.1 ms step, 0.5 s run)
-POWER_TOL = 1e-6  # relative to the hydraulic energy delivered; measured 4e-16
+POWER_TOL = 1e-6  # relative to the hydraulic energy delivered; measured 1e-17
 
 
 # "leak": an external leak of chamber A (0.3 mm orifice to atmosphere from 0.1 s, an injected
@@ -68,60 +70,23 @@ def test_piston_actually_moves_without_cavitation(moving_run):
     assert r["load_cylinder.vol_gas_a"].max() == 0.0 and r["load_cylinder.vol_gas_b"].max() == 0.0
 
 
-@pytest.mark.parametrize("chamber", ["a", "b"])
-def test_chamber_oil_mass_balance(moving_run, chamber):
-    r = moving_run
-    p = CircuitParams()
-    beta, rho0, pref = p.oil.bulk_modulus_pa, p.oil.density_kg_m3, p.oil.atmospheric_pressure_pa
-    dt = r.time[1] - r.time[0]
-    pr = r[f"load_cylinder.p_{chamber}"]
-    vol = r[f"load_cylinder.vol_{chamber}"]
-    sign = 1.0 if chamber == "a" else -1.0
-    q_ports = (
-        r[f"load_cylinder.q_{chamber}"]
-        - sign * (r["load_cylinder.q_leak_int"] + r["load_cylinder.q_cross_relief"])
-        - r[f"load_cylinder.q_relief_{chamber}"]
-        - r[f"load_cylinder.q_bypass_{chamber}"]
-    )
-    if chamber == "a":  # the injected external leak is on chamber A
-        q_ports = q_ports - r["load_cylinder.q_leak_ext"]
-    rho = oil_density(pr, rho0, beta, pref)
-    mass = rho * vol
-    # row k holds the flows of the step (k-1 -> k) at p_k: right-endpoint rule
-    inflow = np.cumsum(rho[1:] * q_ports[1:] * dt)
-    stored = mass[1:] - mass[0]
-    exchanged = np.sum(np.abs(rho[1:] * q_ports[1:]) * dt)
-    rel_err = np.max(np.abs(stored - inflow)) / exchanged
-    print(f"chamber {chamber}: oil exchanged {exchanged:.4g} kg, max rel. mass error {rel_err:.3g}")
-    assert rel_err < r.attrs["mass_tol"]
+def test_chamber_oil_mass_balance(moving_run):
+    """Both chambers' oil mass: the kernel's accumulated residual (twin/engine/consistency.py;
+    tests/physics/test_consistency.py checks it against the balance recomputed from these
+    channels) within its derived bound and the variant's tolerance of the oil exchanged."""
+    assert_mass_balance(moving_run, rtol=moving_run.attrs["mass_tol"])
+    cons = consistency_of(moving_run)["stations"]["load_cylinder"]["load_circuit"]
+    for ch in ("a", "b"):
+        c = cons[f"oil_mass_{ch}_kg"]
+        print(f"chamber {ch}: oil exchanged {c['scale']:.4g} kg, max rel. mass error "
+              f"{c['value'] / c['scale']:.3g}")  # fmt: skip
 
 
 def test_power_balance_and_losses_non_negative(moving_run):
-    r = moving_run
-    p = CircuitParams()
-    beta = p.oil.bulk_modulus_pa
-    dt = r.time[1] - r.time[0]
-    ps, pt = r["load_cylinder.p_s"], p.supply.return_pressure_pa
-    p_in = ps * r["load_cylinder.q_supply"] - pt * (
-        r["load_cylinder.q_return"]
-        + r["load_cylinder.q_relief_a"]
-        + r["load_cylinder.q_relief_b"]
-        + r["load_cylinder.q_bypass_a"]
-        + r["load_cylinder.q_bypass_b"]
-    )
-    p_in = p_in - p.oil.atmospheric_pressure_pa * r["load_cylinder.q_leak_ext"]
-    p_mech = r["load_cylinder.force_hyd"] * r["load_cylinder.v_rod"]
-    losses = r["load_cylinder.loss_valve"] + r["load_cylinder.loss_other"]
-    assert losses.min() >= 0.0
-    pa, pb = r["load_cylinder.p_a"], r["load_cylinder.p_b"]
-    e_rate = (
-        pa[1:] * r["load_cylinder.vol_a"][1:] / beta * np.diff(pa)
-        + pb[1:] * r["load_cylinder.vol_b"][1:] / beta * np.diff(pb)
-    ) / dt
-    residual = p_in[1:] - p_mech[1:] - losses[1:] - e_rate
-    delivered = np.sum(np.abs(p_in[1:])) * dt
-    rel = np.abs(np.sum(residual) * dt) / delivered
-    peak = np.max(np.abs(residual)) / np.max(np.abs(p_in))
-    print(f"energy delivered {delivered:.4g} J, integrated residual {rel:.3g}, peak {peak:.3g}")
-    assert rel < r.attrs["power_tol"]
-    assert peak < 10 * r.attrs["power_tol"]
+    """The integrated power balance (in = mechanical + stored-energy rate + losses) within its
+    bound and the tolerance of the energy delivered, and no loss rate negative."""
+    assert_power_balance(moving_run, rtol=moving_run.attrs["power_tol"])
+    c = consistency_of(moving_run)["stations"]["load_cylinder"]["load_circuit"]
+    assert c["loss_min_w"]["value"] >= 0.0
+    print(f"energy delivered {c['power_balance_j']['scale']:.4g} J, integrated residual "
+          f"{c['power_balance_j']['value'] / c['power_balance_j']['scale']:.3g}")  # fmt: skip
