@@ -4,9 +4,10 @@ run with a checkout of the twin without them (--before) and this one (--after), 
 Usage: python scripts/consistency_cost.py --before ../main [--after .] [--repeats 5]
        [--scenario ema-sine-1hz --scenario stick-strong-long] [--out runs/consistency-cost]
 
-Prints per scenario the median wall time of each tree and the median of the per-repeat ratios
+Prints per scenario the median wall time of each tree, the median of the per-repeat ratios
 after / before (each repeat runs both, in alternating order, so the ratio holds on a shared
-machine). Without --before both sides are this checkout (a smoke run: ratio about 1).
+machine) and the ratio of the fastest runs (the least disturbed by other load). Without
+--before both sides are this checkout (a smoke run: ratio about 1).
 """
 
 from __future__ import annotations
@@ -35,8 +36,8 @@ def main() -> None:
         ratios = [x / y for x, y in zip(w["after"], w["before"], strict=True)]
         print(f"{name:<22} before {statistics.median(w['before']):.3f} s  after "
               f"{statistics.median(w['after']):.3f} s  ratio after/before "
-              f"{statistics.median(ratios):.3f} (per repeat: "
-              f"{', '.join(f'{r:.3f}' for r in ratios)})")  # fmt: skip
+              f"{statistics.median(ratios):.3f}, fastest {min(w['after']) / min(w['before']):.3f} "
+              f"(per repeat: {', '.join(f'{r:.3f}' for r in ratios)})")  # fmt: skip
 
 
 if __name__ == "__main__":
