@@ -203,3 +203,19 @@ def test_convergence_with_the_step(tmp_path, capsys):
                  "--rtol", "1e-9"]) == 1  # fmt: skip
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "metric rod_travel_m changed by" in err[0]
+
+
+def test_the_load_pin_opens_with_the_load_cells_implicit_damping(tmp_path):
+    """What opens the load pin in transients (the force-path residual closest to its bound):
+    MuJoCo's implicitfast integrates the load cell's damping after the constraint solve, which
+    leaves the pin a velocity defect that the soft constraint closes over its time constant.
+    Measured on ema-locked-step: 7.5e-7 m at damping ratio 0.2 (the rig's), 2.0e-7 m at 0.05,
+    1.2e-8 m undamped (the soft pin's static compliance, about 1e-12 m/N, at the 10 kN step)."""
+    pins = {}
+    for zeta in (0.2, 0.0):
+        over = {"mechanics.load_cell_damping_ratio": zeta}
+        out = create_experiment(load_scenario("ema-locked-step", over)).run(tmp_path / str(zeta))
+        pins[zeta] = consistency_of(out)["stations"]["ema"]["force_path"]["load_pin_violation_m"]
+    assert pins[0.2]["ok"] and pins[0.0]["ok"]
+    assert pins[0.0]["value"] < 0.05 * pins[0.2]["value"]
+    assert pins[0.0]["value"] < 2e-12 * pins[0.0]["scale"] * 1e8  # 2e-12 m/N at the peak force

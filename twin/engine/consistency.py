@@ -32,7 +32,11 @@ that the load cell carry at least :data:`MIN_LOAD_CELL_SHARE` of the path's comp
 (tests/physics/test_mjcf_force_path.py, common/defaults.xml): an element carrying the force
 :math:`g F` (:math:`g = 1` at the load pin, :math:`1/R` on the DUT side) may deflect at most
 :math:`(1/s - 1) F / (g K_{lc})`, :math:`F` the run's peak load-cell force plus the weight of
-the station's moving bodies (the pins carry the arm and surface besides the load).
+the station's moving bodies (the pins carry the arm and surface besides the load). Measured: the
+load pin's largest opening is not its static compliance (about 1e-12 m/N) but a transient at a
+force step, from the load cell's damping that MuJoCo's implicitfast integrates after the
+constraint solve (tests/physics/test_consistency.py): 0.7 of the bound on ema-locked-step;
+beyond it in a limit cycle (ema-option-a-loadcell), a spool hard-over, or a step too large.
 
 **Control loader** (:func:`stick_balance_step`): the kinetic energy
 :math:`\tfrac12 J \omega^2` against the work of every torque on the axis (motor, pilot,
