@@ -34,6 +34,7 @@ whose ``twin`` is the reference's.
 
 from __future__ import annotations
 
+import importlib
 import json
 import os
 import statistics
@@ -133,13 +134,22 @@ def _kernel(case: Case, seconds: float) -> dict[str, float]:
     return {"s": time.perf_counter() - t, "steps": n}
 
 
-def _run(case: Case, seconds: float, how: str) -> dict[str, float]:
-    import twin
+def _twin_run():
+    """``twin.run`` of the checkout this process imports: ``twin.api.run`` here and in every
+    checkout since the one run engine; an older reference checkout has it at the package's root
+    only (imported by name: this module must not import the package above its layer)."""
+    try:
+        from twin.api import run
+    except ImportError:
+        run = importlib.import_module("twin").run
+    return run
 
+
+def _run(case: Case, seconds: float, how: str) -> dict[str, float]:
     extra = {"run.threads": 1} if how == "serial" else None
     with tempfile.TemporaryDirectory(prefix="twin-bench-") as tmp:
         t = time.perf_counter()
-        out = twin.run(case.scenario, _overrides(case, seconds, extra), Path(tmp) / "run")
+        out = _twin_run()(case.scenario, _overrides(case, seconds, extra), Path(tmp) / "run")
         wall = time.perf_counter() - t
     s = out.summary
     if s.get("status") != "completed":
@@ -200,10 +210,8 @@ class Worker:
     def __init__(self, tree: Path | None = None) -> None:
         env = dict(os.environ)
         env.pop("TWIN_SCENARIO_PATH", None)
-        if tree is None:
-            import twin
-
-            tree = Path(twin.__file__).resolve().parents[1]
+        if tree is None:  # this checkout: the folder above twin/analysis/
+            tree = Path(__file__).resolve().parents[2]
         self.tree = Path(tree).resolve()
         if not (self.tree / "twin" / "__init__.py").is_file():
             raise FileNotFoundError(f"{self.tree}: not a checkout of the twin (no twin/)")
