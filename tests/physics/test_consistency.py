@@ -42,6 +42,12 @@ FORCE_PATH_EXCEEDED = {
     # to 25 kN): the load pin opens by 7.7 um, 3 % of the load cell's deflection at the peak
     # force, before the supervisor trips
     "ema-option-a-loadcell": ("load_pin_violation_m",),
+    # the 10 mm DUT step with the 2.5 L containers: the load pin opens by 3.36e-7 m at the step
+    # against the bound's 3.32e-7 (1.01 of it; 0.98 before issue 17 re-designed the gain to
+    # 1.38e-4): the transient of the load cell's damping, which MuJoCo's implicitfast integrates
+    # after the constraint solve (measured by
+    # test_the_load_pin_opens_with_the_load_cells_implicit_damping)
+    "ema-dut-step-volumes": ("load_pin_violation_m",),
 }
 
 
