@@ -12,15 +12,11 @@ the twin counts the loop's latency in frames.
 from __future__ import annotations
 
 import socket
-import time
 from dataclasses import dataclass, field
 
 from twin.config.inputs import parse_udp_address
-from twin.core.errors import TwinError
 from twin.cosim.packets import station_input, station_output
-
-#: how long a peer waits for the twin's first packet [s] (a first run compiles its loop)
-START_TIMEOUT_S = 300.0
+from twin.cosim.udp import receive_from_twin
 
 __all__ = ["ClientResult", "run_station_client"]
 
@@ -55,28 +51,15 @@ def run_station_client(address: str, target_n: float, gain: float = 0.1,
     seq = 0
     f_cmd = 0.0
     nan = float("nan")
+
+    def hello() -> None:  # until the twin answers
+        nonlocal seq
+        sock.sendto(inp.pack([seq, -1, 0, 0.0, 0.0, nan]), (host, port))
+        res.sent += 1
+        seq += 1
+
     try:
-        last = time.monotonic()
-        got_any = False
-        while True:
-            if res.received == 0:  # hello until the twin answers
-                sock.sendto(inp.pack([seq, -1, 0, 0.0, 0.0, nan]), (host, port))
-                res.sent += 1
-                seq += 1
-            try:
-                data, _ = sock.recvfrom(65507)
-            except TimeoutError:
-                # the twin may still be starting (loading or compiling its loop): longer
-                wait = timeout_s if got_any else max(timeout_s, START_TIMEOUT_S)
-                if time.monotonic() - last > wait:
-                    msg = f"no packet from the twin on {address} for {timeout_s:g} s"
-                    raise TwinError(msg) from None
-                continue
-            values = out.unpack(data)
-            if values is None:
-                continue
-            last = time.monotonic()
-            got_any = True
+        for values in receive_from_twin(sock, out, address, timeout_s, hello):
             frame, _, flags, t = values[:4]
             f_meas = values[f_idx]
             res.received += 1

@@ -13,20 +13,17 @@ aircraft, the manoeuvre, the surfaces' hinge-moment models and the rig's station
 from __future__ import annotations
 
 import socket
-import time
 from dataclasses import dataclass
 
 import numpy as np
 
 from twin.config import load_scenario, parse_overrides
 from twin.config.inputs import parse_udp_address
-from twin.core.errors import ScenarioError, TwinError
+from twin.core.errors import ScenarioError
 from twin.cosim.packets import FLAG_FINAL, SURFACE_ORDER, mission_input, mission_output
+from twin.cosim.udp import receive_from_twin
 from twin.flight.aircraft import JSBSimAircraft
 from twin.flight.hinge_moments import hinge_moment
-
-#: how long a peer waits for the twin's first packet [s] (a first run compiles its loop)
-START_TIMEOUT_S = 300.0
 
 __all__ = ["PeerResult", "run_flight_peer"]
 
@@ -93,27 +90,14 @@ def run_flight_peer(scenario: str, address: str, overrides: list[str] | None = N
 
     settle = -float(fl.settle_s)
     hello = answer(-1, settle, dict.fromkeys(SURFACE_ORDER, 0.0), [0.0] * ns)
+
+    def send_hello() -> None:  # until the twin answers
+        nonlocal seq
+        sock.sendto(inp.pack([seq, *hello]), (host, port))
+        seq += 1
+
     try:
-        last = time.monotonic()
-        got_any = False
-        while True:
-            if res.frames == 0:
-                sock.sendto(inp.pack([seq, *hello]), (host, port))
-                seq += 1
-            try:
-                data, _ = sock.recvfrom(65507)
-            except TimeoutError:
-                # the twin may still be starting (loading or compiling its loop): longer
-                wait = timeout_s if got_any else max(timeout_s, START_TIMEOUT_S)
-                if time.monotonic() - last > wait:
-                    msg = f"no packet from the twin on {address} for {timeout_s:g} s"
-                    raise TwinError(msg) from None
-                continue
-            values = out.unpack(data)
-            if values is None:
-                continue
-            last = time.monotonic()
-            got_any = True
+        for values in receive_from_twin(sock, out, address, timeout_s, send_hello):
             frame, _, flags, _, tf, *rest = values
             if flags & FLAG_FINAL:
                 res.final = True

@@ -4,11 +4,17 @@ from __future__ import annotations
 
 import select
 import socket
+import time
+from collections.abc import Callable, Iterator
+from typing import Any
 
 from twin.config.inputs import parse_udp_address
 from twin.core.errors import TwinError
 
-__all__ = ["UdpEndpoint"]
+__all__ = ["START_TIMEOUT_S", "UdpEndpoint", "receive_from_twin"]
+
+#: how long a peer waits for the twin's first packet [s] (a first run compiles its loop)
+START_TIMEOUT_S = 300.0
 
 MAX_PACKET = 65507  # the largest UDP payload over IPv4
 
@@ -59,3 +65,31 @@ class UdpEndpoint:
 
     def close(self) -> None:
         self.sock.close()
+
+
+def receive_from_twin(sock: socket.socket, layout: Any, address: str, timeout_s: float,
+                      hello: Callable[[], None]) -> Iterator[list]:  # fmt: skip
+    """The twin's packets of ``layout`` as they arrive on ``sock`` (a socket with a short
+    timeout), unpacked; packets of another layout are skipped. Until the first one arrives
+    ``hello()`` is called before each wait (the peer announces itself) and the wait may last
+    :data:`START_TIMEOUT_S` (the twin may still be loading or compiling its loop); after it,
+    ``timeout_s`` [s] of silence ends the exchange with :class:`TwinError`."""
+    last = time.monotonic()
+    got_any = False
+    while True:
+        if not got_any:
+            hello()
+        try:
+            data, _ = sock.recvfrom(65507)
+        except TimeoutError:
+            wait = timeout_s if got_any else max(timeout_s, START_TIMEOUT_S)
+            if time.monotonic() - last > wait:
+                msg = f"no packet from the twin on {address} for {timeout_s:g} s"
+                raise TwinError(msg) from None
+            continue
+        values = layout.unpack(data)
+        if values is None:
+            continue
+        last = time.monotonic()
+        got_any = True
+        yield values
