@@ -453,3 +453,23 @@ def test_extreme_parameters_end_as_a_status_not_an_exception(tmp_path):
         s = twin.run(sc, out_dir=tmp_path / f"r{i}").summary
         assert s["status"] in ("completed", "tripped", "diverged", "failed"), s
         assert read_summary(tmp_path / f"r{i}")["status"] == s["status"]
+
+
+def test_a_signal_whose_exception_was_swallowed_still_interrupts():
+    """A SIGTERM that arrives inside third-party code which turns every error into a warning
+    (matplotlib's optional 3D import does, for one) is still honoured at the run engine's next
+    check; a new outermost block starts clean."""
+    from twin.core.signals import Interrupted, check_signals, interrupt_on_signals
+
+    with interrupt_on_signals():
+        try:  # the swallowing third party
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(1.0)  # the handler runs here
+        except BaseException:
+            pass
+        with interrupt_on_signals():  # the engine's block inside the command's
+            with pytest.raises(Interrupted) as e:
+                check_signals()
+    assert e.value.signal_name == "SIGTERM"
+    with interrupt_on_signals():
+        check_signals()  # nothing pending

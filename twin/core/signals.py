@@ -14,9 +14,14 @@ import signal
 import threading
 from collections.abc import Iterator
 
-__all__ = ["Interrupted", "deferred_signals", "interrupt_on_signals"]
+__all__ = ["Interrupted", "check_signals", "deferred_signals", "interrupt_on_signals"]
 
 _SIGNALS = (signal.SIGINT, signal.SIGTERM)
+#: the signal received within the outermost :func:`interrupt_on_signals` block, if any: kept so
+#: that a signal whose exception third-party code swallowed (an import that turns every error
+#: into a warning) still ends the run at the next :func:`check_signals`
+_received: list[str] = []
+_depth = 0
 
 
 class Interrupted(KeyboardInterrupt):
@@ -28,7 +33,16 @@ class Interrupted(KeyboardInterrupt):
 
 
 def _raise(signum, frame) -> None:
-    raise Interrupted(signal.Signals(signum).name)
+    name = signal.Signals(signum).name
+    _received.append(name)
+    raise Interrupted(name)
+
+
+def check_signals() -> None:
+    """Raise :class:`Interrupted` if SIGINT or SIGTERM arrived within the current
+    :func:`interrupt_on_signals` block (its exception may have been swallowed on the way)."""
+    if _received:
+        raise Interrupted(_received[0])
 
 
 def _main_thread() -> bool:
@@ -39,9 +53,12 @@ def _main_thread() -> bool:
 def interrupt_on_signals() -> Iterator[None]:
     """Within the block, SIGINT and SIGTERM raise :class:`Interrupted` (main thread only; a
     signal ignored by the parent, as in a background job, stays ignored)."""
+    global _depth
     if not _main_thread():
         yield
         return
+    if _depth == 0:
+        _received.clear()  # a new outermost block: what ended an earlier one is history
     old = {}
     for s in _SIGNALS:
         prev = signal.getsignal(s)
@@ -49,9 +66,11 @@ def interrupt_on_signals() -> Iterator[None]:
             continue
         old[s] = prev
         signal.signal(s, _raise)
+    _depth += 1
     try:
         yield
     finally:
+        _depth -= 1
         for s, prev in old.items():
             signal.signal(s, prev)
 

@@ -25,7 +25,7 @@ import mujoco
 import numpy as np
 
 from twin.core.errors import TwinError
-from twin.core.signals import deferred_signals, interrupt_on_signals
+from twin.core.signals import check_signals, deferred_signals, interrupt_on_signals
 from twin.engine.consistency import consistency_summary
 from twin.engine.experiment import Experiment
 from twin.engine.hooks import frame_chunk
@@ -182,6 +182,7 @@ class Run:
         wall0 = _time.perf_counter()
         try:
             with interrupt_on_signals():
+                check_signals()  # one that arrived at start-up, if its exception was swallowed
                 exp.prepare(log_buf)  # load (or compile) the compiled loop before the clock
                 qlog = np.zeros((0, exp.model.nq))
                 writer = ResultsWriter(out / "results.h5", cols, attrs,
@@ -200,6 +201,7 @@ class Run:
                 # start: a peer's first packet)
                 wall0 = _time.perf_counter()
                 while exp.k < exp.n_total:
+                    check_signals()
                     n = min(chunk, exp.n_total - exp.k)
                     for h in hooks:
                         h.before_chunk(exp, n)
