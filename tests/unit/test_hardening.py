@@ -473,3 +473,17 @@ def test_a_signal_whose_exception_was_swallowed_still_interrupts():
     assert e.value.signal_name == "SIGTERM"
     with interrupt_on_signals():
         check_signals()  # nothing pending
+
+
+def test_in_the_stepping_loop_a_signal_is_polled_not_raised():
+    """In the run engine's loop the handler only records (an exception raised in a weakref
+    callback would be printed as "Exception ignored" and lost); the next check raises."""
+    from twin.core.signals import Interrupted, check_signals, interrupt_on_signals, polled_signals
+
+    with interrupt_on_signals():
+        with polled_signals():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.5)  # the handler runs here, and raises nothing
+            with pytest.raises(Interrupted) as e:
+                check_signals()
+    assert e.value.signal_name == "SIGINT"

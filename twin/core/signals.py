@@ -14,7 +14,13 @@ import signal
 import threading
 from collections.abc import Iterator
 
-__all__ = ["Interrupted", "check_signals", "deferred_signals", "interrupt_on_signals"]
+__all__ = [
+    "Interrupted",
+    "check_signals",
+    "deferred_signals",
+    "interrupt_on_signals",
+    "polled_signals",
+]
 
 _SIGNALS = (signal.SIGINT, signal.SIGTERM)
 #: the signal received within the outermost :func:`interrupt_on_signals` block, if any: kept so
@@ -71,6 +77,33 @@ def interrupt_on_signals() -> Iterator[None]:
         yield
     finally:
         _depth -= 1
+        for s, prev in old.items():
+            signal.signal(s, prev)
+
+
+def _record(signum, frame) -> None:
+    _received.append(signal.Signals(signum).name)
+
+
+@contextlib.contextmanager
+def polled_signals() -> Iterator[None]:
+    """Within an :func:`interrupt_on_signals` block: SIGINT and SIGTERM are only recorded, and
+    :func:`check_signals` raises at the caller's next check. For a loop that checks often (the
+    run engine, once a chunk): an exception raised by the handler could land in a weakref
+    callback or a ``__del__``, where Python prints it as "Exception ignored" and goes on."""
+    if not _main_thread():
+        yield
+        return
+    old = {}
+    for s in _SIGNALS:
+        prev = signal.getsignal(s)
+        if prev is signal.SIG_IGN:
+            continue
+        old[s] = prev
+        signal.signal(s, _record)
+    try:
+        yield
+    finally:
         for s, prev in old.items():
             signal.signal(s, prev)
 

@@ -25,7 +25,12 @@ import mujoco
 import numpy as np
 
 from twin.core.errors import TwinError
-from twin.core.signals import check_signals, deferred_signals, interrupt_on_signals
+from twin.core.signals import (
+    check_signals,
+    deferred_signals,
+    interrupt_on_signals,
+    polled_signals,
+)
 from twin.engine.consistency import consistency_summary
 from twin.engine.experiment import Experiment
 from twin.engine.hooks import frame_chunk
@@ -200,40 +205,41 @@ class Run:
                 # the clock of the real-time factor: stepping + logging (after the hooks'
                 # start: a peer's first packet)
                 wall0 = _time.perf_counter()
-                while exp.k < exp.n_total:
-                    check_signals()
-                    n = min(chunk, exp.n_total - exp.k)
-                    for h in hooks:
-                        h.before_chunk(exp, n)
-                    r = exp.advance_chunk(n, log_buf, qlog)
-                    rows = log_buf[: r.rows]
-                    exp.after_chunk(rows)
-                    writer.append(rows)
-                    exp.k += r.done
-                    for h in reversed(hooks):
-                        h.after_chunk(exp, rows)
-                    t_reached = exp.k * exp.dt
-                    if replay is not None:
-                        steps = np.round(rows[:, 0] / exp.dt).astype(np.int64)
-                        sel = np.flatnonzero(steps % (exp.log_every * replay_every) == 0)
-                        replay.append(rows[sel, 0], qlog[sel])
-                    if self.view is not None:
-                        self.view.maybe_update(t_reached, exp.data, exp.live_loads())
-                    if self.progress is not None:
-                        self.progress(t_reached)
-                    self._collect_trips()
-                    if r.code != 0:
-                        status, message = "diverged", exp.divergence(r, t_reached)
-                        break
-                    warn = self._mujoco_warning()
-                    if warn:
-                        status = "diverged"
-                        message = f"MuJoCo reported {warn} by t = {t_reached:.6g} s"
-                        break
-                    lost = exp.check(rows, t_reached)
-                    if lost:
-                        status, message = "diverged", lost
-                        break
+                with polled_signals():  # checked once a chunk (module twin.core.signals)
+                    while exp.k < exp.n_total:
+                        check_signals()
+                        n = min(chunk, exp.n_total - exp.k)
+                        for h in hooks:
+                            h.before_chunk(exp, n)
+                        r = exp.advance_chunk(n, log_buf, qlog)
+                        rows = log_buf[: r.rows]
+                        exp.after_chunk(rows)
+                        writer.append(rows)
+                        exp.k += r.done
+                        for h in reversed(hooks):
+                            h.after_chunk(exp, rows)
+                        t_reached = exp.k * exp.dt
+                        if replay is not None:
+                            steps = np.round(rows[:, 0] / exp.dt).astype(np.int64)
+                            sel = np.flatnonzero(steps % (exp.log_every * replay_every) == 0)
+                            replay.append(rows[sel, 0], qlog[sel])
+                        if self.view is not None:
+                            self.view.maybe_update(t_reached, exp.data, exp.live_loads())
+                        if self.progress is not None:
+                            self.progress(t_reached)
+                        self._collect_trips()
+                        if r.code != 0:
+                            status, message = "diverged", exp.divergence(r, t_reached)
+                            break
+                        warn = self._mujoco_warning()
+                        if warn:
+                            status = "diverged"
+                            message = f"MuJoCo reported {warn} by t = {t_reached:.6g} s"
+                            break
+                        lost = exp.check(rows, t_reached)
+                        if lost:
+                            status, message = "diverged", lost
+                            break
         except KeyboardInterrupt as e:
             how = getattr(e, "signal_name", "SIGINT")
             status = "interrupted"
