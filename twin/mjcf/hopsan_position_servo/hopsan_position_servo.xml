@@ -1,7 +1,7 @@
 <mujoco model="hopsan_position_servo">
   <!--
     Load of Hopsan's example model "Position Servo" (peer reference, see
-    /work/shared/peers/hopsan-position-servo/README.md and position_servo.hmf, called [HMF] here;
+    ../shared/peers/hopsan-position-servo/README.md and position_servo.hmf, called [HMF] here;
     Hopsan default component library, Apache-2.0; data only, no Hopsan code): a 100 kg mass on a
     horizontal slide with a 100 N/m spring to ground, driven by the piston of a double-acting
     cylinder. The part only: no floor, no lights.

@@ -1,7 +1,7 @@
 <mujoco model="hopsan_valve_cylinder_spring">
   <!--
     Load of the Hopsan peer case "valve + cylinder + mass + stiff spring" (peer reference, see
-    /work/shared/peers/hopsan-valve-cylinder-spring/README.md and valve_cylinder_spring.hmf,
+    ../shared/peers/hopsan-valve-cylinder-spring/README.md and valve_cylinder_spring.hmf,
     called [VCS] here; Hopsan default component library, Apache-2.0; data only, no Hopsan code):
     a 10 kg mass on a horizontal slide, viscous friction to ground, pushed by the rod of a
     symmetric cylinder against a stiff spring to ground (the load cell and fixture of an
