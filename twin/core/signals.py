@@ -56,29 +56,39 @@ def _main_thread() -> bool:
 
 
 @contextlib.contextmanager
-def interrupt_on_signals() -> Iterator[None]:
-    """Within the block, SIGINT and SIGTERM raise :class:`Interrupted` (main thread only; a
-    signal ignored by the parent, as in a background job, stays ignored)."""
-    global _depth
+def _handled_by(handler) -> Iterator[None]:
+    """SIGINT and SIGTERM go to ``handler`` within the block (main thread only; a signal
+    ignored by the parent, as in a background job, stays ignored); the old handlers after."""
     if not _main_thread():
         yield
         return
-    if _depth == 0:
-        _received.clear()  # a new outermost block: what ended an earlier one is history
     old = {}
     for s in _SIGNALS:
         prev = signal.getsignal(s)
         if prev is signal.SIG_IGN:
             continue
         old[s] = prev
-        signal.signal(s, _raise)
-    _depth += 1
+        signal.signal(s, handler)
     try:
         yield
     finally:
-        _depth -= 1
         for s, prev in old.items():
             signal.signal(s, prev)
+
+
+@contextlib.contextmanager
+def interrupt_on_signals() -> Iterator[None]:
+    """Within the block, SIGINT and SIGTERM raise :class:`Interrupted` (main thread only; a
+    signal ignored by the parent, as in a background job, stays ignored)."""
+    global _depth
+    if _depth == 0 and _main_thread():
+        _received.clear()  # a new outermost block: what ended an earlier one is history
+    _depth += 1
+    try:
+        with _handled_by(_raise):
+            yield
+    finally:
+        _depth -= 1
 
 
 def _record(signum, frame) -> None:
@@ -91,21 +101,8 @@ def polled_signals() -> Iterator[None]:
     :func:`check_signals` raises at the caller's next check. For a loop that checks often (the
     run engine, once a chunk): an exception raised by the handler could land in a weakref
     callback or a ``__del__``, where Python prints it as "Exception ignored" and goes on."""
-    if not _main_thread():
+    with _handled_by(_record):
         yield
-        return
-    old = {}
-    for s in _SIGNALS:
-        prev = signal.getsignal(s)
-        if prev is signal.SIG_IGN:
-            continue
-        old[s] = prev
-        signal.signal(s, _record)
-    try:
-        yield
-    finally:
-        for s, prev in old.items():
-            signal.signal(s, prev)
 
 
 @contextlib.contextmanager
@@ -113,22 +110,9 @@ def deferred_signals() -> Iterator[list[str]]:
     """Within the block, SIGINT and SIGTERM are only recorded (the yielded list gets their
     names): the block runs to its end."""
     got: list[str] = []
-    if not _main_thread():
-        yield got
-        return
 
     def note(signum, frame) -> None:
         got.append(signal.Signals(signum).name)
 
-    old = {}
-    for s in _SIGNALS:
-        prev = signal.getsignal(s)
-        if prev is signal.SIG_IGN:
-            continue
-        old[s] = prev
-        signal.signal(s, note)
-    try:
+    with _handled_by(note):
         yield got
-    finally:
-        for s, prev in old.items():
-            signal.signal(s, prev)
